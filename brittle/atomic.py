@@ -1,0 +1,58 @@
+"""Atomic file output: write to a temporary file in the target folder, then rename.
+
+An interrupted run never leaves half a file: the target is either the old file or
+the complete new one (os.replace is atomic on POSIX within one file system).
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix: str | None = None):
+    """Yield a temporary path beside `path`; rename it onto `path` on success.
+
+    `suffix` keeps the extension for writers that infer the format from it
+    (matplotlib, meshio). On an exception the temporary file is removed.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(tmp)
+        raise
+
+
+def write_text(path, text: str) -> Path:
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)
+
+
+def write_json(path, obj) -> Path:
+    return write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
+
+
+def save_figure(fig, path, **kwargs) -> Path:
+    """Save a matplotlib figure atomically."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, **kwargs)
+    return Path(path)
+
+
+def write_mesh(path, mesh) -> Path:
+    """Write a meshio.Mesh atomically (format from the extension of `path`)."""
+    import meshio
+
+    with atomic_path(path) as tmp:
+        meshio.write(tmp, mesh)  # the temporary name keeps the extension
+    return Path(path)

@@ -1,0 +1,60 @@
+"""Input validation: every refusal names the parameter, its value and what is allowed."""
+from __future__ import annotations
+
+import math
+
+
+class InputError(ValueError):
+    """Bad input: the message names the parameter, the value and the allowed range."""
+
+
+def _finite(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}={value!r} is not a number") from None
+    if not math.isfinite(v):
+        raise InputError(f"{name}={value!r} must be a finite number")
+    return v
+
+
+def positive(name: str, value) -> float:
+    """Return float(value) if > 0, else raise InputError."""
+    v = _finite(name, value)
+    if v <= 0.0:
+        raise InputError(f"{name}={value!r} must be > 0")
+    return v
+
+
+def non_negative(name: str, value) -> float:
+    v = _finite(name, value)
+    if v < 0.0:
+        raise InputError(f"{name}={value!r} must be >= 0")
+    return v
+
+
+def in_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=False) -> float:
+    """Return float(value) if it lies in the interval [lo, hi] (ends open on request)."""
+    v = _finite(name, value)
+    below = v <= lo if lo_open else v < lo
+    above = v >= hi if hi_open else v > hi
+    if below or above:
+        lb = "(" if lo_open else "["
+        rb = ")" if hi_open else "]"
+        raise InputError(f"{name}={value!r} is outside the allowed range {lb}{lo:g}, {hi:g}{rb}")
+    return v
+
+
+def positive_int(name: str, value, minimum: int = 1) -> int:
+    if isinstance(value, bool) or int(value) != value:
+        raise InputError(f"{name}={value!r} must be an integer >= {minimum}")
+    v = int(value)
+    if v < minimum:
+        raise InputError(f"{name}={value!r} must be an integer >= {minimum}")
+    return v
+
+
+def choice(name: str, value, allowed) -> str:
+    if value not in allowed:
+        raise InputError(f"{name}={value!r} is not one of {', '.join(map(repr, allowed))}")
+    return value

@@ -1,0 +1,1 @@
+"""Calibration: strain-energy equivalence, fits, the five conditions, G_f back-analysis."""

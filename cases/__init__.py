@@ -1,0 +1,1 @@
+"""The runs a user starts and the `brittle` command line."""

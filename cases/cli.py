@@ -1,0 +1,47 @@
+"""The `brittle` command line: one subcommand per case module.
+
+Each case module exposes `add_parser(subparsers)` that registers its subcommand
+and sets `func` to a callable taking the parsed arguments and returning a dict;
+with --json that dict is printed as the last line of stdout.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+import time
+
+from brittle.checks import InputError
+
+# subcommand name -> module under cases/ that implements it
+SUBCOMMANDS = {
+    "reference": "cases.reference",
+    "bench": "cases.bench",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="brittle", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    for module in SUBCOMMANDS.values():
+        importlib.import_module(module).add_parser(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    t0 = time.perf_counter()
+    try:
+        result = args.func(args)
+    except InputError as exc:
+        print(f"brittle {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    result.setdefault("wall_time", time.perf_counter() - t0)
+    if getattr(args, "json", False):
+        print(json.dumps(result, sort_keys=True))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
