@@ -1,0 +1,232 @@
+"""Numba kernels of the explicit bonded-particle model (one time step = forces + update).
+
+Arrays are structures of arrays: q, v, f, m have shape (3, n) with rows x, y, theta
+(generalised coordinates, velocities at half steps, forces/moments, mass/inertia).
+
+Pair kinematics (design.md): n = (x_j - x_i)/d, t = (-n_y, n_x), normal opening
+dn = d - L0 (> 0 in tension), shear increment dus = [(v_j - v_i).t - l_i w_i - l_j w_j] dt
+with lever arms l_i = d r_i/(r_i + r_j), l_j = d - l_i. Forces: Fn = kn dn, Fs = ks us;
+on i: +(Fn n + Fs t), on j: the opposite; moments l_i Fs on i and l_j Fs on j
+(generalised forces of U = 1/2 kn dn^2 + 1/2 ks us^2).
+
+Ledger slots: W_EXT, D_* and BANK accumulate; U_*, KINETIC are the current values.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# ledger slots
+W_EXT, U_BOND, U_CONTACT, KINETIC, D_DAMP, D_FRIC, D_FRAC, BANK = range(8)
+LEDGER_SIZE = 8
+# diagnostics slots (recomputed every step)
+SUM_UNBALANCED, N_FREE, SUM_PAIR_FORCE, N_PAIRS, MAX_DRIFT = range(5)
+DIAG_SIZE = 5
+# status codes of advance()
+OK, REBUILD, NOT_FINITE = 0, 1, 2
+
+
+@njit(cache=True, inline="always")
+def _frame(q, i, j, ratio_i):
+    dx = q[0, j] - q[0, i]
+    dy = q[1, j] - q[1, i]
+    d = np.sqrt(dx * dx + dy * dy)
+    nx = dx / d
+    ny = dy / d
+    li = d * ratio_i
+    return d, nx, ny, li, d - li
+
+
+@njit(cache=True, inline="always")
+def _shear_rate(v, i, j, nx, ny, li, lj):
+    return (v[0, j] - v[0, i]) * (-ny) + (v[1, j] - v[1, i]) * nx - li * v[2, i] - lj * v[2, j]
+
+
+@njit(cache=True, inline="always")
+def _apply(f, i, j, fn, fs, nx, ny, li, lj):
+    fx = fn * nx - fs * ny
+    fy = fn * ny + fs * nx
+    f[0, i] += fx
+    f[1, i] += fy
+    f[0, j] -= fx
+    f[1, j] -= fy
+    f[2, i] += li * fs
+    f[2, j] += lj * fs
+    return np.sqrt(fn * fn + fs * fs)
+
+
+@njit(cache=True, inline="always")
+def _frictional(dn, us, kn, ks, mu):
+    """Compression-only normal spring and Coulomb-capped shear spring.
+
+    Returns Fn, Fs, the capped shear displacement, the stored energy and the energy
+    dissipated by the cap (drop of 1/2 ks us^2; on separation the whole shear energy).
+    """
+    if dn >= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.5 * ks * us * us
+    fn = kn * dn
+    fs = ks * us
+    cap = -mu * fn
+    lost = 0.0
+    if abs(fs) > cap:
+        us_c = cap / ks if fs > 0 else -cap / ks
+        lost = 0.5 * ks * (us * us - us_c * us_c)
+        us = us_c
+        fs = ks * us
+    return fn, fs, us, 0.5 * (kn * dn * dn + ks * us * us), lost
+
+
+@njit(cache=True)
+def bond_forces(q, v, f, bi, bj, L0, ratio_i, area, kn, ks, us, state,
+                sigma_t, cohesion, tan_phi, mu, dt, step, ev_int, ev_flt, ev_count,
+                ledger, diag):
+    """Add bond forces to f; break bonds that reach their strength; broken bonds act
+    as frictional contacts with zero-force distance L0. Every break is recorded:
+    ev_int[k] = (bond, step, mode), ev_flt[k] = (stored energy, x_mid, y_mid)."""
+    u_bond = 0.0
+    u_cont = 0.0
+    fsum = 0.0
+    for b in range(bi.shape[0]):
+        i = bi[b]
+        j = bj[b]
+        d, nx, ny, li, lj = _frame(q, i, j, ratio_i[b])
+        dn = d - L0[b]
+        s = us[b] + _shear_rate(v, i, j, nx, ny, li, lj) * dt
+        if state[b] == 0:
+            fn = kn[b] * dn
+            fs = ks[b] * s
+            a = area[b]
+            mode = 0
+            if fn >= sigma_t[b] * a:
+                mode = 1
+            elif abs(fs) >= (cohesion[b] - fn / a * tan_phi[b]) * a:
+                mode = 2
+            if mode == 0:
+                us[b] = s
+                u_bond += 0.5 * (fn * dn + fs * s)
+                fsum += _apply(f, i, j, fn, fs, nx, ny, li, lj)
+                continue
+            e_stored = 0.5 * (fn * dn + fs * s)
+            state[b] = mode
+            k = ev_count[0]
+            ev_int[k, 0] = b
+            ev_int[k, 1] = step
+            ev_int[k, 2] = mode
+            ev_flt[k, 0] = e_stored
+            ev_flt[k, 1] = 0.5 * (q[0, i] + q[0, j])
+            ev_flt[k, 2] = 0.5 * (q[1, i] + q[1, j])
+            ev_count[0] = k + 1
+            fn, fs, s, e_c, lost = _frictional(dn, s, kn[b], ks[b], mu)
+            ledger[D_FRAC] += e_stored - e_c  # all the contact does not retain
+        else:
+            fn, fs, s, e_c, lost = _frictional(dn, s, kn[b], ks[b], mu)
+            ledger[D_FRIC] += lost
+        us[b] = s
+        u_cont += e_c
+        if fn != 0.0:
+            fsum += _apply(f, i, j, fn, fs, nx, ny, li, lj)
+    ledger[U_BOND] = u_bond
+    ledger[U_CONTACT] = u_cont
+    diag[SUM_PAIR_FORCE] = fsum
+    diag[N_PAIRS] = bi.shape[0]
+
+
+@njit(cache=True)
+def contact_forces(q, v, f, ci, cj, ratio_i, L0, kn, ks, us, mu, dt, ledger, diag):
+    """Add forces of unbonded contacts (compression-only, Coulomb friction) to f."""
+    u = 0.0
+    fsum = 0.0
+    for c in range(ci.shape[0]):
+        i = ci[c]
+        j = cj[c]
+        d, nx, ny, li, lj = _frame(q, i, j, ratio_i[c])
+        s = us[c] + _shear_rate(v, i, j, nx, ny, li, lj) * dt
+        fn, fs, s, e_c, lost = _frictional(d - L0[c], s, kn[c], ks[c], mu)
+        us[c] = s
+        u += e_c
+        ledger[D_FRIC] += lost
+        if fn != 0.0:
+            fsum += _apply(f, i, j, fn, fs, nx, ny, li, lj)
+    ledger[U_CONTACT] += u
+    diag[SUM_PAIR_FORCE] += fsum
+    diag[N_PAIRS] += ci.shape[0]
+
+
+@njit(cache=True)
+def integrate(q, v, f, fext, m, fixed, vpres, ramp, dt, local_damping, viscous_damping,
+              fb_prev, dx_prev, q_ref, ledger, diag):
+    """Central-difference (leapfrog) update of every DOF.
+
+    Free DOF: v+ = v- + dt (F + F_d)/m with local damping F_d = -a |F| sgn(v-) and
+    viscous damping F_d = -c m v-. Prescribed DOF: v+ = ramp * vpres; its reaction
+    R = m (v+ - v-)/dt - F is an external force. Kinetic energy at the full step is
+    the leapfrog invariant 1/2 m v- v+. Boundary work: trapezoid of the external force
+    (fext + R) over the displacement of the last interval; damping work -F_d dx.
+    """
+    n = q.shape[1]
+    ke = 0.0
+    w = 0.0
+    dd = 0.0
+    unb = 0.0
+    nfree = 0
+    drift = 0.0
+    for k in range(3):
+        for p in range(n):
+            vm = v[k, p]
+            fk = f[k, p] + fext[k, p]
+            mass = m[k, p]
+            if fixed[k, p]:
+                vp = ramp * vpres[k, p]
+                fb = fext[k, p] + mass * (vp - vm) / dt - fk
+            else:
+                fd = -viscous_damping * mass * vm
+                if local_damping > 0.0 and vm != 0.0:
+                    fd -= local_damping * abs(fk) * (1.0 if vm > 0.0 else -1.0)
+                vp = vm + dt * (fk + fd) / mass
+                fb = fext[k, p]
+                if k < 2:
+                    unb += abs(fk)
+                    nfree += 1
+                dd -= fd * dt * vp
+            w += 0.5 * (fb_prev[k, p] + fb) * dx_prev[k, p]
+            fb_prev[k, p] = fb
+            ke += 0.5 * mass * vm * vp
+            v[k, p] = vp
+            dx = dt * vp
+            dx_prev[k, p] = dx
+            q[k, p] += dx
+            if k < 2:
+                dq = abs(q[k, p] - q_ref[k, p])
+                if dq > drift:
+                    drift = dq
+    ledger[KINETIC] = ke
+    ledger[W_EXT] += w
+    ledger[D_DAMP] += dd
+    diag[SUM_UNBALANCED] = unb
+    diag[N_FREE] = nfree
+    diag[MAX_DRIFT] = drift
+
+
+@njit(cache=True)
+def advance(nsteps, step0, dt, ramp_steps, q, v, f, fext, m, fixed, vpres,
+            local_damping, viscous_damping, fb_prev, dx_prev, q_ref, drift_limit,
+            bi, bj, b_L0, b_ratio, b_area, b_kn, b_ks, b_us, b_state, b_sigma_t, b_coh, b_tanphi,
+            ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu,
+            ev_int, ev_flt, ev_count, ledger, diag):
+    """Run up to nsteps explicit steps. Returns (steps done, status): status REBUILD when
+    a particle drifted more than drift_limit from q_ref (contact list is stale),
+    NOT_FINITE when the kinetic energy is no longer finite."""
+    for s in range(nsteps):
+        step = step0 + s
+        f[:, :] = 0.0
+        bond_forces(q, v, f, bi, bj, b_L0, b_ratio, b_area, b_kn, b_ks, b_us, b_state,
+                    b_sigma_t, b_coh, b_tanphi, mu, dt, step, ev_int, ev_flt, ev_count, ledger, diag)
+        contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, ledger, diag)
+        ramp = 1.0 if ramp_steps <= 0 else min(1.0, (step + 1.0) / ramp_steps)
+        integrate(q, v, f, fext, m, fixed, vpres, ramp, dt, local_damping, viscous_damping,
+                  fb_prev, dx_prev, q_ref, ledger, diag)
+        if not np.isfinite(ledger[KINETIC]):
+            return s + 1, NOT_FINITE
+        if diag[MAX_DRIFT] > drift_limit:
+            return s + 1, REBUILD
+    return nsteps, OK

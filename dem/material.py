@@ -1,0 +1,57 @@
+"""Material parameters of the bonded-particle model (SI units, per thickness t)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from brittle import checks
+
+
+@dataclass(frozen=True)
+class Material:
+    """Macro parameters from which bond and contact springs are derived.
+
+    E, nu: Young's modulus [Pa] and Poisson's ratio of the continuum to represent;
+    rho: density [kg/m^3]; thickness t [m]; tensile_strength sigma_t and cohesion c
+    [Pa], friction_angle phi [deg] (Mohr-Coulomb bond strength, tau = c + sigma_n tan phi);
+    contact_friction mu of unbonded contacts (default tan phi).
+    Strengths of inf mean unbreakable bonds.
+    """
+
+    E: float = 30e9
+    nu: float = 0.3
+    rho: float = 2500.0
+    thickness: float = 1.0
+    tensile_strength: float = math.inf
+    cohesion: float = math.inf
+    friction_angle: float = 30.0
+    contact_friction: float | None = None
+
+    def __post_init__(self):
+        checks.positive("E", self.E)
+        checks.in_range("nu", self.nu, -1.0, 0.5, lo_open=True, hi_open=True)
+        checks.positive("rho", self.rho)
+        checks.positive("thickness", self.thickness)
+        for name in ("tensile_strength", "cohesion"):
+            v = getattr(self, name)
+            if not (v > 0):
+                raise checks.InputError(f"{name}={v!r} must be > 0 (inf: unbreakable)")
+        checks.in_range("friction_angle", self.friction_angle, 0.0, 90.0, hi_open=True)
+        if self.contact_friction is not None:
+            checks.non_negative("contact_friction", self.contact_friction)
+
+    @property
+    def G(self) -> float:
+        """Shear modulus G = E / (2 (1 + nu))."""
+        return self.E / (2.0 * (1.0 + self.nu))
+
+    @property
+    def mu(self) -> float:
+        """Coulomb friction coefficient of unbonded contacts (tan phi unless given)."""
+        if self.contact_friction is not None:
+            return float(self.contact_friction)
+        return math.tan(math.radians(self.friction_angle))
+
+    @property
+    def tan_phi(self) -> float:
+        return math.tan(math.radians(self.friction_angle))

@@ -1,0 +1,304 @@
+"""Explicit bonded-particle simulation: state, supports and loads, stepping, energy ledger.
+
+Sign conventions: forces in N per thickness t (N for t = 1 m), positive along +x/+y;
+moments positive counter-clockwise; bond normal force positive in tension. Energies
+in J (J per metre of thickness for t = 1 m). Boundary work W_EXT is the work done ON
+the particles by applied loads and by the reactions of supported/prescribed DOFs.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from brittle import checks
+from dem import kernels as kr
+from dem import static
+from dem.bonds import Bonds
+from dem.material import Material
+from dem.neighbours import pairs_within
+
+LEDGER_KEYS = ("boundary_work", "bond_energy", "contact_energy", "kinetic_energy",
+               "damping_dissipation", "friction_dissipation", "fracture_dissipation", "bank")
+DOF_INDEX = {"x": 0, "y": 1, "theta": 2}
+
+
+class SimulationError(RuntimeError):
+    """A run went unstable; the message says where and what to change."""
+
+
+@dataclass
+class BreakRecord:
+    """Bond breaks in order: bond index, step, time [s], mode (1 tensile, 2 shear),
+    position of the bond midpoint [m], area A_c [m^2], stored energy at break [J]."""
+
+    bond: np.ndarray
+    step: np.ndarray
+    time: np.ndarray
+    mode: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    area: np.ndarray
+    energy: np.ndarray
+
+
+class Simulation:
+    """Discs (x, y, r) joined by `bonds`, stepped by the central-difference scheme.
+
+    dt: time step (default safety * dt_crit); it is refused above dt_crit.
+    local_damping: Cundall coefficient (0.7 for dynamic relaxation, 0 for dynamics);
+    viscous_damping: mass-proportional coefficient c [1/s]; contacts: search for new
+    contacts between unbonded pairs (cell list with a skin, rebuilt when a particle
+    moved more than 0.35 skin); gravity (gx, gy) [m/s^2].
+    """
+
+    def __init__(self, x, y, r, bonds: Bonds, material: Material, *, dt=None, safety=0.8,
+                 local_damping=0.0, viscous_damping=0.0, contacts=True, skin=None,
+                 contact_stiffness_factor=1.0, gravity=(0.0, 0.0)):
+        r = np.ascontiguousarray(r, dtype=float)
+        n = len(r)
+        checks.positive_int("number of particles", n)
+        if np.any(r <= 0) or not np.all(np.isfinite(r)):
+            raise checks.InputError(f"radii must be finite and > 0, got min {r.min()!r}")
+        self.n = n
+        self.r = r
+        self.material = material
+        self.bonds = bonds
+        t = material.thickness
+        mass = material.rho * np.pi * r ** 2 * t
+        self.m = np.ascontiguousarray(np.stack([mass, mass, 0.5 * mass * r ** 2]))
+        self.q = np.zeros((3, n))
+        self.q[0], self.q[1] = x, y
+        self.q0 = self.q.copy()
+        self.v = np.zeros((3, n))
+        self.f = np.zeros((3, n))
+        self.fext = np.zeros((3, n))
+        self.fixed = np.zeros((3, n), dtype=np.bool_)
+        self.vpres = np.zeros((3, n))
+        self.fb_prev = np.zeros((3, n))
+        self.dx_prev = np.zeros((3, n))
+        self.gravity = np.asarray(gravity, dtype=float)
+        self.local_damping = checks.in_range("local_damping", local_damping, 0.0, 1.0, hi_open=True)
+        self.viscous_damping = checks.non_negative("viscous_damping", viscous_damping)
+        self.contact_stiffness_factor = checks.positive("contact_stiffness_factor", contact_stiffness_factor)
+        self.ramp_steps = 0
+        self.step_count = 0
+        self.time = 0.0
+        self.ledger = np.zeros(kr.LEDGER_SIZE)
+        self.diag = np.zeros(kr.DIAG_SIZE)
+        cap = max(bonds.n, 1)
+        self.ev_int = np.zeros((cap, 3), dtype=np.int64)
+        self.ev_flt = np.zeros((cap, 3))
+        self.ev_count = np.zeros(1, dtype=np.int64)
+        self.contacts = contacts
+        self.skin = float(skin) if skin is not None else 0.1 * float(r.mean())
+        if contacts:
+            checks.positive("skin", self.skin)
+        self._bond_keys = np.sort(bonds.i.astype(np.int64) * n + bonds.j)
+        self._empty_contacts()
+        self.q_ref = self.q.copy()
+        if contacts:
+            self.rebuild_contacts()
+        self.dt_crit, self._limiting_dof = self.critical_timestep()
+        self.dt = self.dt_crit * checks.in_range("safety", safety, 0.0, 1.0, lo_open=True) if dt is None else dt
+
+    # ----- set-up -------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        return self._dt
+
+    @dt.setter
+    def dt(self, value):
+        value = checks.positive("dt", value)
+        if value > self.dt_crit:
+            raise checks.InputError(
+                f"dt={value:.6g} s exceeds the critical time step dt_crit={self.dt_crit:.6g} s "
+                f"(limited by particle {self._limiting_dof // 3}); use dt <= dt_crit")
+        self._dt = value
+
+    def critical_timestep(self):
+        """Gershgorin bound over bonds (intact or broken) and current contacts."""
+        b, c = self.bonds, self.contact_arrays
+        i = np.concatenate([b.i, c["i"]])
+        j = np.concatenate([b.j, c["j"]])
+        K = static.spring_stiffness(self.n, self.q[0], self.q[1], i, j,
+                                    np.concatenate([b.ratio_i, c["ratio"]]),
+                                    np.concatenate([b.kn, c["kn"]]), np.concatenate([b.ks, c["ks"]]))
+        return static.gershgorin_timestep(K, self.m.T.ravel())
+
+    def _particles(self, which):
+        idx = np.arange(self.n)[which] if not np.isscalar(which) else np.array([which])
+        return idx
+
+    def fix(self, which, dofs=("x", "y", "theta"), velocity=None):
+        """Support DOFs of the selected particles; with `velocity`, prescribe it [m/s or rad/s]
+        (ramped over `ramp_steps` steps when that is set)."""
+        idx = self._particles(which)
+        for name in dofs:
+            k = DOF_INDEX[checks.choice("dof", name, tuple(DOF_INDEX))]
+            self.fixed[k, idx] = True
+            self.vpres[k, idx] = 0.0 if velocity is None else float(velocity)
+
+    def free(self, which, dofs=("x", "y", "theta")):
+        idx = self._particles(which)
+        for name in dofs:
+            self.fixed[DOF_INDEX[name], idx] = False
+
+    def set_load(self, which, fx=0.0, fy=0.0, moment=0.0):
+        """Applied external force [N] and moment [N m] on the selected particles (gravity is added)."""
+        idx = self._particles(which)
+        self.fext[0, idx], self.fext[1, idx], self.fext[2, idx] = fx, fy, moment
+
+    def _external(self):
+        fext = self.fext.copy()
+        fext[0] += self.m[0] * self.gravity[0]
+        fext[1] += self.m[1] * self.gravity[1]
+        return fext
+
+    # ----- contacts -----------------------------------------------------------
+    def _empty_contacts(self):
+        e = np.zeros(0)
+        self.contact_arrays = {"i": np.zeros(0, np.int64), "j": np.zeros(0, np.int64),
+                               "ratio": e, "L0": e, "kn": e, "ks": e, "us": e}
+
+    def rebuild_contacts(self):
+        """Candidate contacts: unbonded pairs with gap <= skin; shear history carried over."""
+        n = self.n
+        i, j = pairs_within(self.q[0], self.q[1], self.r, self.skin)
+        keys = i.astype(np.int64) * n + j
+        if self._bond_keys.size:
+            pos = np.searchsorted(self._bond_keys, keys).clip(max=self._bond_keys.size - 1)
+            keep = self._bond_keys[pos] != keys
+            i, j, keys = i[keep], j[keep], keys[keep]
+        old = self.contact_arrays
+        us = np.zeros(len(i))
+        if old["i"].size and len(i):
+            old_keys = old["i"] * n + old["j"]
+            order = np.argsort(old_keys)
+            pos = np.searchsorted(old_keys[order], keys).clip(max=len(order) - 1)
+            hit = old_keys[order][pos] == keys
+            us[hit] = old["us"][order][pos[hit]]
+        ri, rj = self.r[i], self.r[j]
+        L = ri + rj
+        t = self.material.thickness
+        kn = self.contact_stiffness_factor * self.material.E * 2 * np.minimum(ri, rj) * t / L
+        self.contact_arrays = {"i": i, "j": j, "ratio": ri / L, "L0": L, "kn": kn,
+                               "ks": kn * (self.material.G / self.material.E), "us": us}
+        self.q_ref[:] = self.q
+
+    # ----- stepping -----------------------------------------------------------
+    def run(self, steps: int, *, record_every: int = 0, callback=None, progress=None):
+        """Advance `steps` steps. With record_every = k > 0 the ledger is recorded every
+        k steps and returned as a dict of arrays (plus 'step', 'time').
+        `callback(sim)` is called at every record; `progress` is a tqdm-like object."""
+        checks.positive_int("steps", steps, minimum=0)
+        chunk = record_every if record_every > 0 else steps
+        rows = []
+        done = 0
+        while done < steps:
+            n = min(chunk, steps - done)
+            self._advance(n)
+            done += n
+            if record_every > 0:
+                rows.append([self.step_count, self.time, *self.ledger])
+                if callback is not None:
+                    callback(self)
+            if progress is not None:
+                progress.update(n)
+        if record_every > 0:
+            a = np.array(rows).reshape(-1, 2 + kr.LEDGER_SIZE)
+            return {"step": a[:, 0], "time": a[:, 1], **{k: a[:, 2 + i] for i, k in enumerate(LEDGER_KEYS)}}
+        return None
+
+    def _advance(self, nsteps):
+        b, fext = self.bonds, self._external()
+        drift_limit = 0.35 * self.skin if self.contacts else np.inf
+        while nsteps > 0:
+            c = self.contact_arrays
+            done, status = kr.advance(
+                nsteps, self.step_count, self.dt, self.ramp_steps, self.q, self.v, self.f, fext, self.m,
+                self.fixed, self.vpres, self.local_damping, self.viscous_damping, self.fb_prev, self.dx_prev,
+                self.q_ref, drift_limit,
+                b.i, b.j, b.L0, b.ratio_i, b.area, b.kn, b.ks, b.us, b.state, b.sigma_t, b.cohesion, b.tan_phi,
+                c["i"], c["j"], c["ratio"], c["L0"], c["kn"], c["ks"], c["us"], self.material.mu,
+                self.ev_int, self.ev_flt, self.ev_count, self.ledger, self.diag)
+            self.step_count += done
+            self.time += done * self.dt
+            nsteps -= done
+            if status == kr.NOT_FINITE:
+                raise SimulationError(self.diagnose())
+            if status == kr.REBUILD:
+                self.rebuild_contacts()
+
+    def diagnose(self) -> str:
+        """Name the step, the fastest (or non-finite) particle and the likely cause."""
+        speed = np.hypot(self.v[0], self.v[1])
+        bad = ~np.isfinite(speed) | ~np.isfinite(self.q[0]) | ~np.isfinite(self.q[1])
+        p = int(np.flatnonzero(bad)[0]) if bad.any() else int(np.nanargmax(speed))
+        return (f"unstable at step {self.step_count} (t = {self.time:.4g} s): particle {p} "
+                f"at ({self.q0[0, p]:.4g}, {self.q0[1, p]:.4g}) m has a non-finite or runaway velocity. "
+                f"dt = {self.dt:.4g} s vs dt_crit = {self.dt_crit:.4g} s; if dt is close to the limit reduce "
+                f"the safety factor, otherwise check for large initial overlaps of unbonded pairs or "
+                f"stiffness much larger than the bonds' (contact_stiffness_factor, platens)")
+
+    # ----- results ------------------------------------------------------------
+    def energy(self) -> dict:
+        """The ledger (J): boundary work, stored, kinetic and dissipated energies, residual."""
+        e = dict(zip(LEDGER_KEYS, map(float, self.ledger)))
+        stored = sum(e[k] for k in LEDGER_KEYS[1:])
+        e["residual"] = e["boundary_work"] - stored
+        e["residual_fraction"] = e["residual"] / abs(e["boundary_work"]) if e["boundary_work"] else 0.0
+        return e
+
+    def unbalanced_force_ratio(self) -> float:
+        """Mean unbalanced force on free translational DOFs over mean pair force."""
+        d = self.diag
+        if d[kr.N_FREE] == 0 or d[kr.SUM_PAIR_FORCE] == 0:
+            return 0.0
+        return (d[kr.SUM_UNBALANCED] / d[kr.N_FREE]) / (d[kr.SUM_PAIR_FORCE] / max(d[kr.N_PAIRS], 1))
+
+    def relax(self, tol=1e-5, *, max_steps=1_000_000, check_every=100, local_damping=0.7):
+        """Dynamic relaxation: Cundall local damping until the unbalanced-force ratio < tol.
+        Returns the number of steps taken; raises SimulationError if max_steps is reached."""
+        checks.positive("tol", tol)
+        saved, self.local_damping = self.local_damping, local_damping
+        try:
+            taken = 0
+            while taken < max_steps:
+                self._advance(check_every)
+                taken += check_every
+                ratio = self.unbalanced_force_ratio()
+                if ratio < tol and taken > check_every:
+                    return taken
+            raise SimulationError(f"relax: unbalanced-force ratio {ratio:.3g} still above tol={tol:g} "
+                                  f"after max_steps={max_steps}; raise max_steps or tol")
+        finally:
+            self.local_damping = saved
+
+    @property
+    def displacement(self) -> np.ndarray:
+        return self.q - self.q0
+
+    def breaks(self) -> BreakRecord:
+        k = int(self.ev_count[0])
+        ei, ef = self.ev_int[:k], self.ev_flt[:k]
+        return BreakRecord(bond=ei[:, 0].copy(), step=ei[:, 1].copy(), time=ei[:, 1] * self.dt,
+                           mode=ei[:, 2].copy(), x=ef[:, 1].copy(), y=ef[:, 2].copy(),
+                           area=self.bonds.area[ei[:, 0]], energy=ef[:, 0].copy())
+
+    # ----- static solve -------------------------------------------------------
+    def stiffness(self):
+        """Stiffness of the intact bonded network at the current geometry (3N x 3N)."""
+        b = self.bonds
+        k = b.intact
+        return static.spring_stiffness(self.n, self.q[0], self.q[1], b.i[k], b.j[k], b.ratio_i[k], b.kn[k], b.ks[k])
+
+    def solve_static(self):
+        """Equilibrium of the intact network under the applied loads with the supports
+        (prescribed DOFs held at zero). Returns dict: u (3, N), strain energy, reactions (3, N)."""
+        u, reac = static.solve_supported(self.stiffness(), self._external().T.ravel(), self.fixed.T.ravel())
+        b = self.bonds
+        k = b.intact
+        e, _, _ = static.pair_energies(u, self.q[0], self.q[1], b.i[k], b.j[k], b.ratio_i[k], b.kn[k], b.ks[k])
+        return {"u": u.reshape(self.n, 3).T.copy(), "energy": float(e.sum()),
+                "reactions": reac.reshape(self.n, 3).T.copy()}

@@ -1,0 +1,100 @@
+"""Static (implicit) solve of the bonded network: K u = f with supports, scipy.sparse.
+
+Linearised about the stress-free reference, bond b contributes
+K_b = kn B_n^T B_n + ks B_s^T B_s on the DOFs (u_i, v_i, th_i, u_j, v_j, th_j) with
+B_n = [-n, 0, n, 0] and B_s = [-t, -l_i, t, -l_j]: the exact tangent of the explicit
+model at zero load (design.md kinematics). DOF 3p + k is component k of particle p.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from brittle import checks
+
+
+def pair_operators(x, y, i, j, ratio_i):
+    """Rows B_n, B_s (m x 6) of every pair at positions (x, y), and the DOF map (m x 6)."""
+    dx, dy = x[j] - x[i], y[j] - y[i]
+    d = np.hypot(dx, dy)
+    nx, ny = dx / d, dy / d
+    li = d * ratio_i
+    lj = d - li
+    z = np.zeros_like(d)
+    Bn = np.stack([-nx, -ny, z, nx, ny, z], axis=1)
+    Bs = np.stack([ny, -nx, -li, -ny, nx, -lj], axis=1)
+    dofs = np.stack([3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2], axis=1)
+    return Bn, Bs, dofs
+
+
+def spring_stiffness(n_particles, x, y, i, j, ratio_i, kn, ks) -> sp.csr_matrix:
+    """Assemble sum_b kn B_n^T B_n + ks B_s^T B_s (3N x 3N, symmetric)."""
+    Bn, Bs, dofs = pair_operators(x, y, i, j, ratio_i)
+    vals = kn[:, None, None] * Bn[:, :, None] * Bn[:, None, :] + ks[:, None, None] * Bs[:, :, None] * Bs[:, None, :]
+    rows = np.repeat(dofs[:, :, None], 6, axis=2)
+    cols = np.repeat(dofs[:, None, :], 6, axis=1)
+    N = 3 * n_particles
+    return sp.coo_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(N, N)).tocsr()
+
+
+def pair_energies(u, x, y, i, j, ratio_i, kn, ks):
+    """Per-pair strain energy 1/2 (kn dn^2 + ks ds^2) of the linear displacement u (3N,)."""
+    Bn, Bs, dofs = pair_operators(x, y, i, j, ratio_i)
+    ue = u[dofs]
+    dn = np.einsum("mk,mk->m", Bn, ue)
+    ds = np.einsum("mk,mk->m", Bs, ue)
+    return 0.5 * (kn * dn ** 2 + ks * ds ** 2), dn, ds
+
+
+class MechanismError(RuntimeError):
+    """The load drives a zero-stiffness mode (a floating particle or cluster)."""
+
+
+def solve_supported(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, *, rtol: float = 1e-8):
+    """Solve K u = f with u = 0 on the DOFs flagged in `fixed`.
+
+    DOFs without stiffness (e.g. rotations when ks = 0, unbonded particles) carry no
+    energy and are held at zero. If the rest is exactly singular (mechanisms) it is
+    regularised by 1e-12 mean(diag K); a load that drives a mechanism leaves a
+    residual and is refused.
+    Returns u (with zeros on fixed DOFs) and the reactions r = K u - f on fixed DOFs.
+    """
+    K = sp.csr_matrix(K)
+    f = np.asarray(f, dtype=float)
+    diag = K.diagonal()
+    scale = diag.max() if diag.size and diag.max() > 0 else 1.0
+    held = fixed | (diag <= 1e-14 * scale)
+    free = np.flatnonzero(~held)
+    if free.size == 0:
+        raise checks.InputError("static solve: every DOF is fixed or has no stiffness")
+    Kff = K[free][:, free].tocsc()
+    try:
+        uf = spla.splu(Kff, permc_spec="COLAMD").solve(f[free])
+    except RuntimeError:  # exactly singular: regularise the mechanisms
+        eps = 1e-12 * Kff.diagonal().mean()
+        uf = spla.splu((Kff + eps * sp.identity(free.size, format="csc")).tocsc(),
+                       permc_spec="COLAMD").solve(f[free])
+    res = Kff @ uf - f[free]
+    fnorm = np.linalg.norm(f[free])
+    if not np.all(np.isfinite(uf)) or (fnorm > 0 and np.linalg.norm(res) > rtol * fnorm):
+        worst = free[np.argmax(np.abs(res))] if np.all(np.isfinite(res)) else free[0]
+        raise MechanismError(
+            f"static solve: the load drives a mechanism (residual {np.linalg.norm(res) / max(fnorm, 1e-300):.2e} "
+            f"relative, worst at particle {worst // 3}); support or bond the floating particles")
+    u = np.zeros_like(f)
+    u[free] = uf
+    reactions = K @ u - f
+    reactions[~fixed] = 0.0
+    return u, reactions
+
+
+def gershgorin_timestep(K: sp.spmatrix, mass: np.ndarray) -> tuple[float, int]:
+    """Critical step 2/omega_max with omega_max^2 <= max_k sum_l |K_kl| / m_k (Gershgorin
+    on M^-1 K, a safe per-DOF bound, rotations included). Returns (dt_crit, limiting DOF)."""
+    rowabs = np.asarray(abs(K).sum(axis=1)).ravel()
+    ratio = rowabs / mass
+    k = int(np.argmax(ratio))
+    if ratio[k] <= 0:
+        return np.inf, k
+    return 2.0 / np.sqrt(ratio[k]), k

@@ -1,0 +1,142 @@
+"""Two bonded discs: force-extension, oscillation period, breakage and friction."""
+import math
+
+import numpy as np
+import pytest
+
+from brittle.checks import InputError
+from dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE, baseline_stiffness, install_bonds
+from dem.material import Material
+from dem.simulation import Simulation
+
+R = 1e-3
+
+
+def pair(material=Material(E=30e9, nu=0.25), radii=(R, R), gap=0.0, **kw):
+    r = np.array(radii, dtype=float)
+    x = np.array([0.0, r.sum() + gap])
+    b = install_bonds(x, np.zeros(2), r, gap=gap + 1e-9)
+    baseline_stiffness(b, material)
+    b.set_strength(material)
+    return Simulation(x, np.zeros(2), r, b, material, **kw), b
+
+
+def test_stiffness_rule_and_static_normal_shear():
+    sim, b = pair(radii=(R, 2 * R))
+    mat = sim.material
+    A, L = 2 * R, 3 * R
+    assert b.kn[0] == pytest.approx(mat.E * A / L, rel=1e-14)
+    assert b.ks[0] == pytest.approx(mat.G * A / L, rel=1e-14)
+    sim.fix(0)
+    sim.fix(1, dofs=("theta",))
+    F = 1e3
+    sim.set_load(1, fx=F, fy=2 * F)
+    s = sim.solve_static()
+    u = s["u"]
+    assert u[0, 1] == pytest.approx(F / b.kn[0], rel=1e-12)
+    assert u[1, 1] == pytest.approx(2 * F / b.ks[0], rel=1e-12)
+    assert s["energy"] == pytest.approx(0.5 * (F ** 2 / b.kn[0] + 4 * F ** 2 / b.ks[0]), rel=1e-12)
+    # reactions: force balance and the moment l_i Fs carried by the support of disc 0
+    reac = s["reactions"]
+    assert reac[0, 0] == pytest.approx(-F, rel=1e-12)
+    assert reac[1, 0] == pytest.approx(-2 * F, rel=1e-12)
+    l_i = 3 * R * (1 / 3)
+    assert reac[2, 0] == pytest.approx(-l_i * 2 * F, rel=1e-10)
+
+
+def test_explicit_relaxation_matches_force_extension():
+    sim, b = pair()
+    sim.fix(0)
+    sim.fix(1, dofs=("theta",))
+    F = 5e2
+    sim.set_load(1, fx=F, fy=-F)
+    sim.relax(tol=1e-9)
+    d = sim.displacement[:, 1]
+    assert d[0] == pytest.approx(F / b.kn[0], rel=1e-4)
+    assert d[1] == pytest.approx(-F / b.ks[0], rel=1e-4)
+
+
+def zero_crossing_period(t, s):
+    idx = np.flatnonzero((s[:-1] < 0) & (s[1:] >= 0))
+    tc = t[idx] - s[idx] * (t[idx + 1] - t[idx]) / (s[idx + 1] - s[idx])
+    return np.diff(tc).mean()
+
+
+@pytest.mark.parametrize("radii", [(R, R), (R, 0.5 * R)])
+def test_axial_oscillation_period(radii):
+    sim, b = pair(radii=radii, contacts=False, safety=0.05)
+    m = sim.m[0]
+    m_red = m[0] * m[1] / (m[0] + m[1])
+    sim.v[0, 1] = 1e-3
+    sim.v[0, 0] = -1e-3 * m[1] / m[0]  # zero momentum
+    T_exact = 2 * math.pi * math.sqrt(m_red / b.kn[0])
+    ext = []
+    t = []
+    for _ in range(int(4.5 * T_exact / sim.dt)):
+        sim.run(1)
+        ext.append(sim.q[0, 1] - sim.q[0, 0] - b.L0[0])
+        t.append(sim.time)
+    T = zero_crossing_period(np.array(t), np.array(ext))
+    assert T == pytest.approx(T_exact, rel=5e-3)
+    e = sim.energy()
+    assert e["bond_energy"] + e["kinetic_energy"] == pytest.approx(0.5 * m[1] * 1e-6 * (1 + m[1] / m[0]), rel=1e-3)
+
+
+def test_tensile_break_at_strength():
+    mat = Material(E=30e9, nu=0.25, tensile_strength=3e6, cohesion=1e9)
+    sim, b = pair(material=mat, contacts=False)
+    sim.fix(0)
+    v = 1e-3
+    sim.fix(1, velocity=v, dofs=("x",))
+    sim.fix(1, dofs=("y", "theta"))
+    F_t = mat.tensile_strength * b.area[0]
+    steps = int(1.2 * F_t / b.kn[0] / (v * sim.dt))
+    sim.run(steps)
+    brk = sim.breaks()
+    assert list(brk.mode) == [BROKEN_TENSILE]
+    e_t = 0.5 * F_t ** 2 / b.kn[0]
+    # break detected within one step of the strength being reached
+    step_e = F_t * v * sim.dt
+    assert e_t <= brk.energy[0] <= e_t + 1.01 * step_e
+    # the whole stored energy is booked as fracture dissipation; the ledger closes
+    e = sim.energy()
+    assert e["fracture_dissipation"] == pytest.approx(brk.energy[0], rel=1e-12)
+    assert e["bond_energy"] == 0.0
+    assert abs(e["residual"]) < 1e-3 * e["boundary_work"]
+
+
+@pytest.mark.parametrize("sigma_n", [0.0, 2e6, 5e6])
+def test_shear_break_at_mohr_coulomb_then_sliding(sigma_n):
+    mat = Material(E=30e9, nu=0.25, tensile_strength=1e9, cohesion=3e6, friction_angle=30.0)
+    sim, b = pair(material=mat, contacts=False, safety=0.3)
+    A = b.area[0]
+    sim.fix(0)
+    sim.fix(1, dofs=("theta",))
+    sim.set_load(1, fx=-sigma_n * A)
+    sim.relax(tol=1e-10)
+    v = 2e-3
+    sim.fix(1, dofs=("y",), velocity=v)
+    tau_c = mat.cohesion + sigma_n * mat.tan_phi
+    s_break = tau_c * A / b.ks[0]
+    sim.run(int(1.5 * s_break / (v * sim.dt)))
+    brk = sim.breaks()
+    assert list(brk.mode) == [BROKEN_SHEAR]
+    # stored energy at break: normal + shear parts at the Mohr-Coulomb limit (within a step)
+    e_expect = 0.5 * (sigma_n * A) ** 2 / b.kn[0] + 0.5 * (tau_c * A) ** 2 / b.ks[0]
+    assert brk.energy[0] == pytest.approx(e_expect, rel=5e-3)
+    assert b.state[0] == BROKEN_SHEAR
+    sim.run(200)
+    fs = b.ks[0] * b.us[0]
+    if sigma_n == 0:
+        assert fs == 0.0
+    else:
+        assert abs(fs) == pytest.approx(mat.mu * sigma_n * A, rel=2e-3)
+        assert sim.energy()["friction_dissipation"] > 0
+
+
+def test_timestep_refused_above_limit():
+    sim, _ = pair()
+    with pytest.raises(InputError, match="dt_crit"):
+        sim.dt = 1.0001 * sim.dt_crit
+    with pytest.raises(InputError, match="dt_crit"):
+        pair(dt=2 * sim.dt_crit)
