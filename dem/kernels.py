@@ -77,12 +77,15 @@ def _frictional(dn, us, kn, ks, mu):
 
 
 @njit(cache=True)
-def bond_forces(q, v, f, bi, bj, L0, ratio_i, area, kn, ks, us, state,
+def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
                 sigma_t, cohesion, tan_phi, mu, dt, step, ev_int, ev_flt, ev_count,
                 ledger, diag):
     """Add bond forces to f; break bonds that reach their strength; broken bonds act
     as frictional contacts with zero-force distance L0. Every break is recorded:
-    ev_int[k] = (bond, step, mode), ev_flt[k] = (stored energy, x_mid, y_mid)."""
+    ev_int[k] = (bond, step, mode), ev_flt[k] = (stored energy, x_mid, y_mid).
+    A bond that breaks at x_n is released at x_n: f holds the force after the release,
+    fr the force released (bond force minus the contact force that replaces it), so the
+    boundary work can integrate the force before the release up to x_n and after it on."""
     u_bond = 0.0
     u_cont = 0.0
     fsum = 0.0
@@ -116,7 +119,9 @@ def bond_forces(q, v, f, bi, bj, L0, ratio_i, area, kn, ks, us, state,
             ev_flt[k, 1] = 0.5 * (q[0, i] + q[0, j])
             ev_flt[k, 2] = 0.5 * (q[1, i] + q[1, j])
             ev_count[0] = k + 1
+            _apply(fr, i, j, fn, fs, nx, ny, li, lj)
             fn, fs, s, e_c, lost = _frictional(dn, s, kn[b], ks[b], mu)
+            _apply(fr, i, j, -fn, -fs, nx, ny, li, lj)
             ledger[D_FRAC] += e_stored - e_c  # all the contact does not retain
         else:
             fn, fs, s, e_c, lost = _frictional(dn, s, kn[b], ks[b], mu)
@@ -153,7 +158,7 @@ def contact_forces(q, v, f, ci, cj, ratio_i, L0, kn, ks, us, mu, dt, ledger, dia
 
 
 @njit(cache=True)
-def integrate(q, v, f, fext, m, fixed, vpres, ramp, dt, local_damping, viscous_damping,
+def integrate(q, v, f, fr, fext, m, fixed, vpres, ramp, dt, local_damping, viscous_damping,
               fb_prev, dx_prev, q_ref, ledger, diag):
     """Central-difference (leapfrog) update of every DOF.
 
@@ -161,7 +166,8 @@ def integrate(q, v, f, fext, m, fixed, vpres, ramp, dt, local_damping, viscous_d
     viscous damping F_d = -c m v-. Prescribed DOF: v+ = ramp * vpres; its reaction
     R = m (v+ - v-)/dt - F is an external force. Kinetic energy at the full step is
     the leapfrog invariant 1/2 m v- v+. Boundary work: trapezoid of the external force
-    (fext + R) over the displacement of the last interval; damping work -F_d dx.
+    (fext + R) over the displacement of the last interval, with the reaction before the
+    release of broken bonds (fr) at its end; damping work -F_d dx.
     """
     n = q.shape[1]
     ke = 0.0
@@ -178,17 +184,18 @@ def integrate(q, v, f, fext, m, fixed, vpres, ramp, dt, local_damping, viscous_d
             if fixed[k, p]:
                 vp = ramp * vpres[k, p]
                 fb = fext[k, p] + mass * (vp - vm) / dt - fk
+                w += 0.5 * (fb_prev[k, p] + fb - fr[k, p]) * dx_prev[k, p]
             else:
                 fd = -viscous_damping * mass * vm
                 if local_damping > 0.0 and vm != 0.0:
                     fd -= local_damping * abs(fk) * (1.0 if vm > 0.0 else -1.0)
                 vp = vm + dt * (fk + fd) / mass
                 fb = fext[k, p]
+                w += 0.5 * (fb_prev[k, p] + fb) * dx_prev[k, p]
                 if k < 2:
                     unb += abs(fk)
                     nfree += 1
                 dd -= fd * dt * vp
-            w += 0.5 * (fb_prev[k, p] + fb) * dx_prev[k, p]
             fb_prev[k, p] = fb
             ke += 0.5 * mass * vm * vp
             v[k, p] = vp
@@ -208,7 +215,7 @@ def integrate(q, v, f, fext, m, fixed, vpres, ramp, dt, local_damping, viscous_d
 
 
 @njit(cache=True)
-def advance(nsteps, step0, dt, ramp_steps, q, v, f, fext, m, fixed, vpres,
+def advance(nsteps, step0, dt, ramp_steps, q, v, f, fr, fext, m, fixed, vpres,
             local_damping, viscous_damping, fb_prev, dx_prev, q_ref, drift_limit,
             bi, bj, b_L0, b_ratio, b_area, b_kn, b_ks, b_us, b_state, b_sigma_t, b_coh, b_tanphi,
             ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu,
@@ -219,12 +226,17 @@ def advance(nsteps, step0, dt, ramp_steps, q, v, f, fext, m, fixed, vpres,
     for s in range(nsteps):
         step = step0 + s
         f[:, :] = 0.0
-        bond_forces(q, v, f, bi, bj, b_L0, b_ratio, b_area, b_kn, b_ks, b_us, b_state,
+        k0 = ev_count[0]
+        bond_forces(q, v, f, fr, bi, bj, b_L0, b_ratio, b_area, b_kn, b_ks, b_us, b_state,
                     b_sigma_t, b_coh, b_tanphi, mu, dt, step, ev_int, ev_flt, ev_count, ledger, diag)
         contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, ledger, diag)
         ramp = 1.0 if ramp_steps <= 0 else min(1.0, (step + 1.0) / ramp_steps)
-        integrate(q, v, f, fext, m, fixed, vpres, ramp, dt, local_damping, viscous_damping,
+        integrate(q, v, f, fr, fext, m, fixed, vpres, ramp, dt, local_damping, viscous_damping,
                   fb_prev, dx_prev, q_ref, ledger, diag)
+        for k in range(k0, ev_count[0]):
+            b = ev_int[k, 0]
+            fr[:, bi[b]] = 0.0
+            fr[:, bj[b]] = 0.0
         if not np.isfinite(ledger[KINETIC]):
             return s + 1, NOT_FINITE
         if diag[MAX_DRIFT] > drift_limit:

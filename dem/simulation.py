@@ -72,6 +72,7 @@ class Simulation:
         self.q0 = self.q.copy()
         self.v = np.zeros((3, n))
         self.f = np.zeros((3, n))
+        self.f_released = np.zeros((3, n))
         self.fext = np.zeros((3, n))
         self.fixed = np.zeros((3, n), dtype=np.bool_)
         self.vpres = np.zeros((3, n))
@@ -216,7 +217,7 @@ class Simulation:
         while nsteps > 0:
             c = self.contact_arrays
             done, status = kr.advance(
-                nsteps, self.step_count, self.dt, self.ramp_steps, self.q, self.v, self.f, fext, self.m,
+                nsteps, self.step_count, self.dt, self.ramp_steps, self.q, self.v, self.f, self.f_released, fext, self.m,
                 self.fixed, self.vpres, self.local_damping, self.viscous_damping, self.fb_prev, self.dx_prev,
                 self.q_ref, drift_limit,
                 b.i, b.j, b.L0, b.ratio_i, b.area, b.kn, b.ks, b.us, b.state, b.sigma_t, b.cohesion, b.tan_phi,

@@ -102,7 +102,7 @@ def test_tensile_break_at_strength():
     e = sim.energy()
     assert e["fracture_dissipation"] == pytest.approx(brk.energy[0], rel=1e-12)
     assert e["bond_energy"] == 0.0
-    assert abs(e["residual"]) < 1e-3 * e["boundary_work"]
+    assert abs(e["residual"]) < 1e-8 * e["boundary_work"]
 
 
 @pytest.mark.parametrize("sigma_n", [0.0, 2e6, 5e6])

@@ -1,0 +1,132 @@
+"""Hexagonal lattice: elastic constants against the closed forms of theory-notes.md."""
+import math
+
+import numpy as np
+import pytest
+
+from dem import static
+from dem.bonds import install_bonds
+from dem.material import Material
+from dem.measure import affine_strain, isotropic_moduli, virial_stress
+from dem.packing import hex_lattice
+from dem.simulation import Simulation
+
+KN = 1e10
+
+
+def lattice_sim(n=2000, ratio=0.5, size=0.05, **kw):
+    p = hex_lattice(n, size, size)
+    b = install_bonds(p.x, p.y, p.r, gap=1e-6 * p.r[0])
+    b.kn[:] = KN
+    b.ks[:] = ratio * KN
+    return p, b, Simulation(p.x, p.y, p.r, b, Material(), contacts=False, **kw)
+
+
+def uniaxial(sim, p, force):
+    y = p.y
+    bottom = y < y.min() + 0.1 * p.r[0]
+    top = y > y.max() - 0.1 * p.r[0]
+    sim.fix(bottom, dofs=("y",))
+    sim.fix(np.flatnonzero(bottom)[0], dofs=("x",))
+    sim.set_load(top, fy=-force / top.sum())
+    return bottom, top
+
+
+def closed_form(ratio):
+    kn, ks = KN, ratio * KN
+    return 2 * math.sqrt(3) * kn * (kn + ks) / (3 * kn + ks), (kn - ks) / (3 * kn + ks)
+
+
+def interior_window(p, margin=0.25):
+    """Rectangle over whole lattice periods (a in x, two rows in y), its bounds between
+    the grid of bond midpoints, so that it holds exactly 3 bonds per cell area."""
+    a, pitch = p.info["spacing"], p.info["row_pitch"]
+    nc, nr = p.info["columns"], p.info["rows"]
+    kx, ky = int(margin * nc), int(margin * nr)
+    xl = p.x.min() + kx * a + a / 8
+    yl = p.y.min() + ky * pitch + pitch / 4
+    return xl, xl + (nc - 2 * kx - 1) * a, yl, yl + 2 * ((nr - 2 * ky) // 2 - 1) * pitch
+
+
+@pytest.mark.parametrize("ratio", [0.0, 0.12, 0.5, 1.0])
+def test_hex_lattice_moduli_from_interior(ratio):
+    """Interior strain (affine fit of particle displacements) and interior virial stress
+    give E_2D, nu_2D; the free edges' boundary layer is outside the window."""
+    p, b, sim = lattice_sim(ratio=ratio)
+    assert p.n >= 2000
+    F = 1e3
+    bottom, top = uniaxial(sim, p, force=F)
+    u = sim.solve_static()["u"]
+    xl, xh, yl, yh = interior_window(p)
+    inside = lambda x, y: (x > xl) & (x < xh) & (y > yl) & (y < yh)  # noqa: E731
+    inner = inside(p.x, p.y)
+    strain = affine_strain(p.x[inner], p.y[inner], u[0, inner], u[1, inner])
+    _, dn, ds = static.pair_energies(u.T.ravel(), p.x, p.y, b.i, b.j, b.ratio_i, b.kn, b.ks)
+    m = inside(0.5 * (p.x[b.i] + p.x[b.j]), 0.5 * (p.y[b.i] + p.y[b.j]))
+    area = (xh - xl) * (yh - yl)
+    assert m.sum() == pytest.approx(3 * area / (math.sqrt(3) / 2 * p.info["spacing"] ** 2), abs=0.5)
+    stress = virial_stress(p.x, p.y, b.i[m], b.j[m], b.kn[m] * dn[m], b.ks[m] * ds[m], area=area)
+    E, nu = isotropic_moduli(stress, strain)
+    E_th, nu_th = closed_form(ratio)
+    assert E == pytest.approx(E_th, rel=5e-3)
+    assert nu == pytest.approx(nu_th, abs=5e-3 * max(nu_th, 0.1))
+    # the interior is close to uniaxial stress; the whole specimen is softer (boundary layer)
+    assert abs(stress[0, 0]) < 0.02 * abs(stress[1, 1])
+    H = p.y[top].mean() - p.y[bottom].mean()
+    E_whole = (F / (p.info["columns"] * p.info["spacing"])) / (-(u[1, top].mean() - u[1, bottom].mean()) / H)
+    assert 0.95 * E_th < E_whole < E_th
+
+
+def test_energy_conservation_undamped():
+    p, b, sim = lattice_sim(n=1050, ratio=0.3, safety=0.5)
+    assert p.n >= 1000
+    rng = np.random.default_rng(1)
+    sim.v[:2] = rng.normal(0.0, 1e-3, size=(2, p.n))
+    sim.v[:2] -= sim.v[:2].mean(axis=1, keepdims=True)
+    sim.run(1)
+    e0 = sim.energy()
+    total0 = e0["bond_energy"] + e0["kinetic_energy"]
+    rec = sim.run(100_000, record_every=1000)
+    total = rec["bond_energy"] + rec["kinetic_energy"]
+    assert np.max(np.abs(total - total0)) < 1e-3 * total0
+    assert rec["bond_energy"][-1] > 0.1 * total0  # energy really moves between the two forms
+
+
+def test_internal_forces_sum_to_zero_every_step():
+    p, b, sim = lattice_sim(n=400, ratio=0.4)
+    uniaxial(sim, p, force=1e4)
+    rng = np.random.default_rng(2)
+    sim.v[:] = rng.normal(0.0, 1e-2, size=sim.v.shape)
+    for _ in range(50):
+        sim.run(1)
+        scale = np.abs(sim.f[:2]).sum()
+        assert np.all(np.abs(sim.f[:2].sum(axis=1)) < 1e-12 * scale)
+
+
+def test_dynamic_relaxation_reaches_static_energy():
+    p, b, sim = lattice_sim(n=300, ratio=0.5, safety=0.9)
+    uniaxial(sim, p, force=1e4)
+    static_energy = sim.solve_static()["energy"]
+    sim.relax(tol=1e-6)
+    assert sim.energy()["bond_energy"] == pytest.approx(static_energy, rel=1e-3)
+
+
+def test_stable_at_095_of_critical_timestep():
+    p, b, sim = lattice_sim(n=300, ratio=1.0)
+    sim.dt = 0.95 * sim.dt_crit
+    rng = np.random.default_rng(3)
+    sim.v[:] = rng.normal(0.0, 1e-3, size=sim.v.shape)
+    sim.run(1)
+    e0 = sim.energy()["bond_energy"] + sim.energy()["kinetic_energy"]
+    sim.run(100_000)
+    e = sim.energy()
+    assert np.all(np.isfinite(sim.q))
+    assert e["bond_energy"] + e["kinetic_energy"] == pytest.approx(e0, rel=0.05)
+
+
+def test_gershgorin_bound_is_safe_for_the_lattice():
+    """theory-notes: exact dt_crit/sqrt(m/kn) = 0.816 (ks = 0) ... 0.408 (ks = kn); the bound is below."""
+    for ratio, exact in [(0.0, 0.816), (0.12, 0.801), (0.5, 0.577), (1.0, 0.408)]:
+        p, b, sim = lattice_sim(n=400, ratio=ratio)
+        scaled = sim.dt_crit / math.sqrt(sim.m[0, 0] / KN)
+        assert 0.6 * exact < scaled <= exact * 1.001
