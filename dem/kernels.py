@@ -25,24 +25,29 @@ DIAG_SIZE = 5
 # status codes of advance()
 OK, REBUILD, NOT_FINITE = 0, 1, 2
 
+# IEEE-safe fast-math subset (no 'nnan'/'ninf': strengths may be inf, NaN must propagate
+# to the watchdog); numpy error model: no zero-division checks in the hot loops
+FAST = dict(cache=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"}, error_model="numpy")
 
-@njit(cache=True, inline="always")
+
+@njit(inline="always", **FAST)
 def _frame(q, i, j, ratio_i):
     dx = q[0, j] - q[0, i]
     dy = q[1, j] - q[1, i]
     d = np.sqrt(dx * dx + dy * dy)
-    nx = dx / d
-    ny = dy / d
+    inv = 1.0 / d
+    nx = dx * inv
+    ny = dy * inv
     li = d * ratio_i
     return d, nx, ny, li, d - li
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always", **FAST)
 def _shear_rate(v, i, j, nx, ny, li, lj):
     return (v[0, j] - v[0, i]) * (-ny) + (v[1, j] - v[1, i]) * nx - li * v[2, i] - lj * v[2, j]
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always", **FAST)
 def _apply(f, i, j, fn, fs, nx, ny, li, lj):
     fx = fn * nx - fs * ny
     fy = fn * ny + fs * nx
@@ -52,10 +57,10 @@ def _apply(f, i, j, fn, fs, nx, ny, li, lj):
     f[1, j] -= fy
     f[2, i] += li * fs
     f[2, j] += lj * fs
-    return np.sqrt(fn * fn + fs * fs)
+    return abs(fn) + abs(fs)
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always", **FAST)
 def _frictional(dn, us, kn, ks, mu):
     """Compression-only normal spring and Coulomb-capped shear spring.
 
@@ -76,7 +81,7 @@ def _frictional(dn, us, kn, ks, mu):
     return fn, fs, us, 0.5 * (kn * dn * dn + ks * us * us), lost
 
 
-@njit(cache=True)
+@njit(**FAST)
 def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
                 sigma_t, cohesion, tan_phi, mu, dt, step, ev_int, ev_flt, ev_count,
                 ledger, diag):
@@ -102,7 +107,7 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
             mode = 0
             if fn >= sigma_t[b] * a:
                 mode = 1
-            elif abs(fs) >= (cohesion[b] - fn / a * tan_phi[b]) * a:
+            elif abs(fs) >= cohesion[b] * a - fn * tan_phi[b]:
                 mode = 2
             if mode == 0:
                 us[b] = s
@@ -136,7 +141,7 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
     diag[N_PAIRS] = bi.shape[0]
 
 
-@njit(cache=True)
+@njit(**FAST)
 def contact_forces(q, v, f, ci, cj, ratio_i, L0, kn, ks, us, mu, dt, ledger, diag):
     """Add forces of unbonded contacts (compression-only, Coulomb friction) to f."""
     u = 0.0
@@ -157,17 +162,28 @@ def contact_forces(q, v, f, ci, cj, ratio_i, L0, kn, ks, us, mu, dt, ledger, dia
     diag[N_PAIRS] += ci.shape[0]
 
 
-@njit(cache=True)
-def integrate(q, v, f, fr, fext, m, fixed, vpres, ramp, dt, local_damping, viscous_damping,
-              fb_prev, dx_prev, q_ref, ledger, diag):
+@njit(inline="always", **FAST)
+def _damped_update(vm, fk, mass, dt, local_damping, viscous_damping):
+    """v+ = v- + dt (F + F_d)/m, F_d = -c m v- - a |F| sgn(v-); returns v+ and F_d."""
+    fd = -viscous_damping * mass * vm
+    if local_damping > 0.0 and vm != 0.0:
+        fd -= local_damping * abs(fk) * (1.0 if vm > 0.0 else -1.0)
+    return vm + dt * (fk + fd) / mass, fd
+
+
+@njit(**FAST)
+def integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
+              gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag):
     """Central-difference (leapfrog) update of every DOF.
 
-    Free DOF: v+ = v- + dt (F + F_d)/m with local damping F_d = -a |F| sgn(v-) and
-    viscous damping F_d = -c m v-. Prescribed DOF: v+ = ramp * vpres; its reaction
-    R = m (v+ - v-)/dt - F is an external force. Kinetic energy at the full step is
-    the leapfrog invariant 1/2 m v- v+. Boundary work: trapezoid of the external force
-    (fext + R) over the displacement of the last interval, with the reaction before the
-    release of broken bonds (fr) at its end; damping work -F_d dx.
+    Free DOF: v+ = v- + dt (F + m g + F_d)/m with local damping F_d = -a |F| sgn(v-) and
+    viscous damping F_d = -c m v-; gravity work m g dx. Boundary DOFs (bk, bp: component
+    and particle of each DOF flagged in `boundary`) are supported/prescribed (v+ =
+    ramp vpres, reaction R = m (v+ - v-)/dt - F) or carry an applied load fext; their
+    work is the trapezoid of the external force (fext + R) over the last interval, with
+    the reaction before the release of broken bonds (fr) at its end. Kinetic energy
+    at the full step is the leapfrog invariant 1/2 m v- v+. diag[MAX_DRIFT] grows by
+    the largest |v| dt of the step (a bound on the drift since the last rebuild).
     """
     n = q.shape[1]
     ke = 0.0
@@ -175,53 +191,69 @@ def integrate(q, v, f, fr, fext, m, fixed, vpres, ramp, dt, local_damping, visco
     dd = 0.0
     unb = 0.0
     nfree = 0
-    drift = 0.0
+    vmax = 0.0
     for k in range(3):
+        g = gx if k == 0 else (gy if k == 1 else 0.0)
         for p in range(n):
+            if boundary[k, p]:
+                continue
             vm = v[k, p]
-            fk = f[k, p] + fext[k, p]
             mass = m[k, p]
-            if fixed[k, p]:
-                vp = ramp * vpres[k, p]
-                fb = fext[k, p] + mass * (vp - vm) / dt - fk
-                w += 0.5 * (fb_prev[k, p] + fb - fr[k, p]) * dx_prev[k, p]
-            else:
-                fd = -viscous_damping * mass * vm
-                if local_damping > 0.0 and vm != 0.0:
-                    fd -= local_damping * abs(fk) * (1.0 if vm > 0.0 else -1.0)
-                vp = vm + dt * (fk + fd) / mass
-                fb = fext[k, p]
-                w += 0.5 * (fb_prev[k, p] + fb) * dx_prev[k, p]
-                if k < 2:
-                    unb += abs(fk)
-                    nfree += 1
-                dd -= fd * dt * vp
-            fb_prev[k, p] = fb
-            ke += 0.5 * mass * vm * vp
-            v[k, p] = vp
+            fk = f[k, p] + mass * g
+            vp, fd = _damped_update(vm, fk, mass, dt, local_damping, viscous_damping)
             dx = dt * vp
-            dx_prev[k, p] = dx
+            ke += 0.5 * mass * vm * vp
+            dd -= fd * dx
+            w += mass * g * dx
+            v[k, p] = vp
             q[k, p] += dx
             if k < 2:
-                dq = abs(q[k, p] - q_ref[k, p])
-                if dq > drift:
-                    drift = dq
+                unb += abs(fk)
+                nfree += 1
+                if abs(vp) > vmax:
+                    vmax = abs(vp)
+    for e in range(bk.shape[0]):
+        k = bk[e]
+        p = bp[e]
+        vm = v[k, p]
+        mass = m[k, p]
+        fk = f[k, p] + fext[k, p] + mass * (gx if k == 0 else (gy if k == 1 else 0.0))
+        if fixed[k, p]:
+            vp = ramp * vpres[k, p]
+            fb = mass * (vp - vm) / dt - f[k, p]  # fext + m g + reaction
+            w += 0.5 * (fb_prev[k, p] + fb - fr[k, p]) * dx_prev[k, p]
+        else:
+            vp, fd = _damped_update(vm, fk, mass, dt, local_damping, viscous_damping)
+            fb = fk - f[k, p]  # fext + m g
+            w += 0.5 * (fb_prev[k, p] + fb) * dx_prev[k, p]
+            dd -= fd * dt * vp
+            if k < 2:
+                unb += abs(fk)
+                nfree += 1
+        fb_prev[k, p] = fb
+        dx = dt * vp
+        dx_prev[k, p] = dx
+        ke += 0.5 * mass * vm * vp
+        v[k, p] = vp
+        q[k, p] += dx
+        if k < 2 and abs(vp) > vmax:
+            vmax = abs(vp)
     ledger[KINETIC] = ke
     ledger[W_EXT] += w
     ledger[D_DAMP] += dd
     diag[SUM_UNBALANCED] = unb
     diag[N_FREE] = nfree
-    diag[MAX_DRIFT] = drift
+    diag[MAX_DRIFT] += 2.0 * vmax * dt
 
 
-@njit(cache=True)
-def advance(nsteps, step0, dt, ramp_steps, q, v, f, fr, fext, m, fixed, vpres,
-            local_damping, viscous_damping, fb_prev, dx_prev, q_ref, drift_limit,
+@njit(**FAST)
+def advance(nsteps, step0, dt, ramp_steps, q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext,
+            fb_prev, dx_prev, gx, gy, local_damping, viscous_damping, drift_limit,
             bi, bj, b_L0, b_ratio, b_area, b_kn, b_ks, b_us, b_state, b_sigma_t, b_coh, b_tanphi,
             ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu,
             ev_int, ev_flt, ev_count, ledger, diag):
     """Run up to nsteps explicit steps. Returns (steps done, status): status REBUILD when
-    a particle drifted more than drift_limit from q_ref (contact list is stale),
+    the drift bound diag[MAX_DRIFT] exceeds drift_limit (the contact list may be stale),
     NOT_FINITE when the kinetic energy is no longer finite."""
     for s in range(nsteps):
         step = step0 + s
@@ -231,8 +263,8 @@ def advance(nsteps, step0, dt, ramp_steps, q, v, f, fr, fext, m, fixed, vpres,
                     b_sigma_t, b_coh, b_tanphi, mu, dt, step, ev_int, ev_flt, ev_count, ledger, diag)
         contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, ledger, diag)
         ramp = 1.0 if ramp_steps <= 0 else min(1.0, (step + 1.0) / ramp_steps)
-        integrate(q, v, f, fr, fext, m, fixed, vpres, ramp, dt, local_damping, viscous_damping,
-                  fb_prev, dx_prev, q_ref, ledger, diag)
+        integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
+                  gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag)
         for k in range(k0, ev_count[0]):
             b = ev_int[k, 0]
             fr[:, bi[b]] = 0.0

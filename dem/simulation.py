@@ -78,6 +78,7 @@ class Simulation:
         self.vpres = np.zeros((3, n))
         self.fb_prev = np.zeros((3, n))
         self.dx_prev = np.zeros((3, n))
+
         self.gravity = np.asarray(gravity, dtype=float)
         self.local_damping = checks.in_range("local_damping", local_damping, 0.0, 1.0, hi_open=True)
         self.viscous_damping = checks.non_negative("viscous_damping", viscous_damping)
@@ -150,7 +151,14 @@ class Simulation:
         idx = self._particles(which)
         self.fext[0, idx], self.fext[1, idx], self.fext[2, idx] = fx, fy, moment
 
+    def _boundary_dofs(self):
+        """Flags and (component, particle) lists of supported or loaded DOFs."""
+        boundary = self.fixed | (self.fext != 0.0)
+        bk, bp = np.nonzero(boundary)
+        return boundary, bk.astype(np.int64), bp.astype(np.int64)
+
     def _external(self):
+        """Applied loads plus gravity on every DOF (3, N)."""
         fext = self.fext.copy()
         fext[0] += self.m[0] * self.gravity[0]
         fext[1] += self.m[1] * self.gravity[1]
@@ -186,6 +194,7 @@ class Simulation:
         self.contact_arrays = {"i": i, "j": j, "ratio": ri / L, "L0": L, "kn": kn,
                                "ks": kn * (self.material.G / self.material.E), "us": us}
         self.q_ref[:] = self.q
+        self.diag[kr.MAX_DRIFT] = 0.0
 
     # ----- stepping -----------------------------------------------------------
     def run(self, steps: int, *, record_every: int = 0, callback=None, progress=None):
@@ -212,14 +221,15 @@ class Simulation:
         return None
 
     def _advance(self, nsteps):
-        b, fext = self.bonds, self._external()
+        b = self.bonds
+        boundary, bk, bp = self._boundary_dofs()
         drift_limit = 0.35 * self.skin if self.contacts else np.inf
         while nsteps > 0:
             c = self.contact_arrays
             done, status = kr.advance(
-                nsteps, self.step_count, self.dt, self.ramp_steps, self.q, self.v, self.f, self.f_released, fext, self.m,
-                self.fixed, self.vpres, self.local_damping, self.viscous_damping, self.fb_prev, self.dx_prev,
-                self.q_ref, drift_limit,
+                nsteps, self.step_count, self.dt, self.ramp_steps, self.q, self.v, self.f, self.f_released,
+                self.m, boundary, bk, bp, self.fixed, self.vpres, self.fext, self.fb_prev, self.dx_prev,
+                self.gravity[0], self.gravity[1], self.local_damping, self.viscous_damping, drift_limit,
                 b.i, b.j, b.L0, b.ratio_i, b.area, b.kn, b.ks, b.us, b.state, b.sigma_t, b.cohesion, b.tan_phi,
                 c["i"], c["j"], c["ratio"], c["L0"], c["kn"], c["ks"], c["us"], self.material.mu,
                 self.ev_int, self.ev_flt, self.ev_count, self.ledger, self.diag)
@@ -229,7 +239,12 @@ class Simulation:
             if status == kr.NOT_FINITE:
                 raise SimulationError(self.diagnose())
             if status == kr.REBUILD:
-                self.rebuild_contacts()
+                # the bound was reached: rebuild only if a particle really drifted that far
+                drift = np.abs(self.q[:2] - self.q_ref[:2]).max()
+                if drift > drift_limit:
+                    self.rebuild_contacts()
+                else:
+                    self.diag[kr.MAX_DRIFT] = drift
 
     def diagnose(self) -> str:
         """Name the step, the fastest (or non-finite) particle and the likely cause."""
@@ -252,7 +267,8 @@ class Simulation:
         return e
 
     def unbalanced_force_ratio(self) -> float:
-        """Mean unbalanced force on free translational DOFs over mean pair force."""
+        """Mean unbalanced force on free translational DOFs over mean pair force
+        (force magnitudes as |F_x| + |F_y| and |F_n| + |F_s|)."""
         d = self.diag
         if d[kr.N_FREE] == 0 or d[kr.SUM_PAIR_FORCE] == 0:
             return 0.0

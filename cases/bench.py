@@ -1,0 +1,74 @@
+"""`brittle bench`: stepping throughput on the uniaxial-case pack (paper.md section 5).
+
+The pack: N discs, radii uniform in [0.228, 0.422] mm, in a box of aspect 1:2 scaled
+so that N = 13 097 gives the paper's 5 x 10 cm; bonds at the packing's default gap;
+bottom rows fixed, top rows pushed down at 1 m/s (the peers' benchmark scene,
+../shared/peers/README.md). Timed: the stepping loop only (after a warm-up).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from brittle import checks
+from dem.bonds import baseline_stiffness, install_bonds
+from dem.material import Material
+from dem.packing import random_packing
+from dem.simulation import Simulation
+
+UCS_PARTICLES = 13097
+UCS_WIDTH, UCS_HEIGHT = 0.05, 0.10
+UCS_RMIN, UCS_RMAX = 0.228e-3, 0.422e-3
+
+
+def ucs_pack(n: int = UCS_PARTICLES, seed: int = 1):
+    """The uniaxial pack with n discs at the paper's packing density."""
+    s = math.sqrt(n / UCS_PARTICLES)
+    return random_packing(n, UCS_WIDTH * s, UCS_HEIGHT * s, rmin=UCS_RMIN, rmax=UCS_RMAX, seed=seed)
+
+
+def loaded_scene(pack, material=Material(E=30e9, nu=0.22), contacts=True):
+    """Bonded pack with the bottom rows fixed and the top rows moving down at 1 m/s."""
+    b = install_bonds(pack.x, pack.y, pack.r, pack.default_gap, material.thickness)
+    baseline_stiffness(b, material)
+    sim = Simulation(pack.x, pack.y, pack.r, b, material, contacts=contacts, safety=0.8)
+    band = 2.0 * UCS_RMAX
+    sim.fix(pack.y < pack.y.min() + band)
+    sim.fix(pack.y > pack.y.max() - band, dofs=("y",), velocity=-1.0)
+    return sim
+
+
+def throughput(particles: int = UCS_PARTICLES, steps: int = 2000, seed: int = 1) -> dict:
+    """Time `steps` explicit steps; bond updates per second = bonds * steps / seconds."""
+    checks.positive_int("particles", particles, minimum=2)
+    checks.positive_int("steps", steps)
+    pack = ucs_pack(particles, seed)
+    sim = loaded_scene(pack)
+    sim.run(10)  # compile / load the cached kernels
+    t0 = time.perf_counter()
+    sim.run(steps)
+    sec = time.perf_counter() - t0
+    return {"particles": pack.n, "bonds": int(sim.bonds.n), "steps": steps, "seconds_per_step": sec / steps,
+            "bond_updates_per_second": sim.bonds.n * steps / sec,
+            "particle_steps_per_second": pack.n * steps / sec,
+            "contacts": int(sim.contact_arrays["i"].size), "dt": sim.dt,
+            "coordination": sim.bonds.coordination(pack.n)}
+
+
+def add_parser(sub):
+    p = sub.add_parser("bench", help="stepping throughput on the uniaxial pack")
+    p.add_argument("--particles", type=int, default=UCS_PARTICLES)
+    p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run)
+
+
+def run(args) -> dict:
+    res = throughput(args.particles, args.steps, args.seed)
+    if not args.json:
+        for k, v in res.items():
+            print(f"{k:28s} {v:.6g}" if isinstance(v, float) else f"{k:28s} {v}")
+    return res
