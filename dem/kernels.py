@@ -247,30 +247,66 @@ def integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_
 
 
 @njit(**FAST)
-def advance(nsteps, step0, dt, ramp_steps, q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext,
-            fb_prev, dx_prev, gx, gy, local_damping, viscous_damping, drift_limit,
-            bi, bj, b_L0, b_ratio, b_area, b_kn, b_ks, b_us, b_state, b_sigma_t, b_coh, b_tanphi,
-            ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu,
-            ev_int, ev_flt, ev_count, ledger, diag):
+def ramp_factor(step, ramp_steps):
+    """Linear ramp of prescribed velocities and loads: min(1, (step + 1)/ramp_steps)."""
+    return 1.0 if ramp_steps <= 0 else min(1.0, (step + 1.0) / ramp_steps)
+
+
+@njit(**FAST)
+def pair_step(step, dt, P, B, C, mu, EV, ledger, diag):
+    """Zero the forces and add those of bonds and contacts. P = (q, v, f, fr, m);
+    B, C: bond and contact arrays (dem.simulation); EV = (ev_int, ev_flt, ev_count).
+    Returns the number of break events before this step."""
+    q, v, f, fr, m = P
+    bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi = B
+    ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us = C
+    ev_int, ev_flt, ev_count = EV
+    f[:, :] = 0.0
+    k0 = ev_count[0]
+    bond_forces(q, v, f, fr, bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi,
+                mu, dt, step, ev_int, ev_flt, ev_count, ledger, diag)
+    contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, ledger, diag)
+    return k0
+
+
+@njit(**FAST)
+def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, EV, ledger, diag):
+    """Integrate the DOFs (BC = (boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev))
+    and clear the released forces of the bonds broken in this step."""
+    q, v, f, fr, m = P
+    boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
+    integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
+              gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag)
+    bi = B[0]
+    bj = B[1]
+    ev_int = EV[0]
+    for k in range(k0, EV[2][0]):
+        b = ev_int[k, 0]
+        fr[:, bi[b]] = 0.0
+        fr[:, bj[b]] = 0.0
+
+
+@njit(**FAST)
+def step_status(ledger, diag, drift_limit):
+    if not np.isfinite(ledger[KINETIC]):
+        return NOT_FINITE
+    if diag[MAX_DRIFT] > drift_limit:
+        return REBUILD
+    return OK
+
+
+@njit(**FAST)
+def advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
+            drift_limit, B, C, mu, EV, ledger, diag):
     """Run up to nsteps explicit steps. Returns (steps done, status): status REBUILD when
     the drift bound diag[MAX_DRIFT] exceeds drift_limit (the contact list may be stale),
     NOT_FINITE when the kinetic energy is no longer finite."""
     for s in range(nsteps):
         step = step0 + s
-        f[:, :] = 0.0
-        k0 = ev_count[0]
-        bond_forces(q, v, f, fr, bi, bj, b_L0, b_ratio, b_area, b_kn, b_ks, b_us, b_state,
-                    b_sigma_t, b_coh, b_tanphi, mu, dt, step, ev_int, ev_flt, ev_count, ledger, diag)
-        contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, ledger, diag)
-        ramp = 1.0 if ramp_steps <= 0 else min(1.0, (step + 1.0) / ramp_steps)
-        integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
-                  gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag)
-        for k in range(k0, ev_count[0]):
-            b = ev_int[k, 0]
-            fr[:, bi[b]] = 0.0
-            fr[:, bj[b]] = 0.0
-        if not np.isfinite(ledger[KINETIC]):
-            return s + 1, NOT_FINITE
-        if diag[MAX_DRIFT] > drift_limit:
-            return s + 1, REBUILD
+        k0 = pair_step(step, dt, P, B, C, mu, EV, ledger, diag)
+        update_step(k0, ramp_factor(step, ramp_steps), dt, P, BC, gx, gy, local_damping,
+                    viscous_damping, B, EV, ledger, diag)
+        status = step_status(ledger, diag, drift_limit)
+        if status != OK:
+            return s + 1, status
     return nsteps, OK

@@ -220,31 +220,45 @@ class Simulation:
             return {"step": a[:, 0], "time": a[:, 1], **{k: a[:, 2 + i] for i, k in enumerate(LEDGER_KEYS)}}
         return None
 
-    def _advance(self, nsteps):
-        b = self.bonds
+    def kernel_args(self):
+        """Tuples of arrays the kernels take: particles P, supports/loads BC, bonds B,
+        contacts C, break events EV (views: the kernels update them in place)."""
+        b, c = self.bonds, self.contact_arrays
         boundary, bk, bp = self._boundary_dofs()
-        drift_limit = 0.35 * self.skin if self.contacts else np.inf
+        P = (self.q, self.v, self.f, self.f_released, self.m)
+        BC = (boundary, bk, bp, self.fixed, self.vpres, self.fext, self.fb_prev, self.dx_prev)
+        B = (b.i, b.j, b.L0, b.ratio_i, b.area, b.kn, b.ks, b.us, b.state, b.sigma_t, b.cohesion, b.tan_phi)
+        C = (c["i"], c["j"], c["ratio"], c["L0"], c["kn"], c["ks"], c["us"])
+        EV = (self.ev_int, self.ev_flt, self.ev_count)
+        return P, BC, B, C, EV
+
+    @property
+    def drift_limit(self) -> float:
+        return 0.35 * self.skin if self.contacts else np.inf
+
+    def _advance(self, nsteps):
         while nsteps > 0:
-            c = self.contact_arrays
+            P, BC, B, C, EV = self.kernel_args()
             done, status = kr.advance(
-                nsteps, self.step_count, self.dt, self.ramp_steps, self.q, self.v, self.f, self.f_released,
-                self.m, boundary, bk, bp, self.fixed, self.vpres, self.fext, self.fb_prev, self.dx_prev,
-                self.gravity[0], self.gravity[1], self.local_damping, self.viscous_damping, drift_limit,
-                b.i, b.j, b.L0, b.ratio_i, b.area, b.kn, b.ks, b.us, b.state, b.sigma_t, b.cohesion, b.tan_phi,
-                c["i"], c["j"], c["ratio"], c["L0"], c["kn"], c["ks"], c["us"], self.material.mu,
-                self.ev_int, self.ev_flt, self.ev_count, self.ledger, self.diag)
+                nsteps, self.step_count, self.dt, self.ramp_steps, P, BC, self.gravity[0], self.gravity[1],
+                self.local_damping, self.viscous_damping, self.drift_limit, B, C, self.material.mu, EV,
+                self.ledger, self.diag)
             self.step_count += done
             self.time += done * self.dt
             nsteps -= done
-            if status == kr.NOT_FINITE:
-                raise SimulationError(self.diagnose())
-            if status == kr.REBUILD:
-                # the bound was reached: rebuild only if a particle really drifted that far
-                drift = np.abs(self.q[:2] - self.q_ref[:2]).max()
-                if drift > drift_limit:
-                    self.rebuild_contacts()
-                else:
-                    self.diag[kr.MAX_DRIFT] = drift
+            self.after_chunk(status)
+
+    def after_chunk(self, status):
+        """Act on a kernel status: diagnose a blow-up, rebuild a stale contact list."""
+        if status == kr.NOT_FINITE:
+            raise SimulationError(self.diagnose())
+        if status == kr.REBUILD:
+            # the drift bound was reached: rebuild only if a particle really drifted that far
+            drift = np.abs(self.q[:2] - self.q_ref[:2]).max()
+            if drift > self.drift_limit:
+                self.rebuild_contacts()
+            else:
+                self.diag[kr.MAX_DRIFT] = drift
 
     def diagnose(self) -> str:
         """Name the step, the fastest (or non-finite) particle and the likely cause."""
