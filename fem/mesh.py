@@ -1,0 +1,238 @@
+"""gmsh geometry and meshing of stacked rectangles (specimen between platens, or one body).
+
+The geometry is a stack of full-width rectangular layers, e.g. bottom platen /
+specimen / top platen, or a platen alone. Every horizontal level y_k is one gmsh
+line shared by the layers above and below it, so the mesh is conforming across
+interfaces (one node set); a point at x = W/2 splits every horizontal level, so
+each level has a node on the axis of symmetry (used to pin rigid sliding).
+
+Elements are linear (3-node, P1) unstructured triangles from gmsh's
+Frontal-Delaunay algorithm with a uniform target size h. For an element count
+asked of one layer, :func:`mesh_to_target` adjusts h by a secant iteration on
+log N = log C - s log h (s ~ 2 since N ~ C/h^2), safeguarded by bisection.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+
+import gmsh
+import numpy as np
+
+from brittle.checks import InputError, in_range, positive
+
+# Element counts a target may ask for: below MIN_TARGET a 0.5 % tolerance is less
+# than one element; above MAX_TARGET the mesh is absurd for this 2D reference.
+MIN_TARGET = 200
+MAX_TARGET = 5_000_000
+_TRIANGLE, _LINE = 2, 1  # gmsh element type codes (3-node triangle, 2-node line)
+
+
+@dataclass(frozen=True)
+class Layer:
+    """A full-width rectangle [0, width] x [y0, y1] named `name` (a region)."""
+
+    name: str
+    y0: float
+    y1: float
+
+
+@dataclass(frozen=True)
+class TriMesh:
+    """A P1 triangle mesh with regions and named horizontal edge sets.
+
+    nodes: (n, 2) coordinates; triangles: (m, 3) node indices, counter-clockwise;
+    region: (m,) index into region_names; lines: "<layer>.bottom" / "<layer>.top"
+    -> (k, 2) node pairs of that face ordered by x (a shared level appears under
+    both layers' names); h: the gmsh target size used.
+    """
+
+    nodes: np.ndarray
+    triangles: np.ndarray
+    region: np.ndarray
+    region_names: tuple[str, ...]
+    lines: dict[str, np.ndarray] = field(repr=False)
+    h: float
+
+    def region_id(self, name: str) -> int:
+        return self.region_names.index(name)
+
+    def elements_in(self, name: str) -> int:
+        """Number of triangles of region `name`."""
+        return int(np.count_nonzero(self.region == self.region_id(name)))
+
+    def line_nodes(self, line: str) -> np.ndarray:
+        """Node indices on face `line`, ordered by x."""
+        nodes = np.unique(self.lines[line])
+        return nodes[np.argsort(self.nodes[nodes, 0], kind="stable")]
+
+    def node_at(self, x: float, y: float) -> int:
+        """Index of the node at (x, y) (must exist to round-off)."""
+        d = np.hypot(self.nodes[:, 0] - x, self.nodes[:, 1] - y)
+        i = int(np.argmin(d))
+        if d[i] > 1e-9 * max(np.ptp(self.nodes[:, 0]), np.ptp(self.nodes[:, 1])):
+            raise ValueError(f"no mesh node at ({x:g}, {y:g})")
+        return i
+
+
+def _check_stack(width, layers):
+    width = positive("width", width)
+    if not layers:
+        raise InputError("layers=[] must hold at least one layer")
+    names = [layer.name for layer in layers]
+    if len(set(names)) != len(names):
+        raise InputError(f"layer names={names!r} must be unique")
+    for i, layer in enumerate(layers):
+        positive(f"height of layer {layer.name!r}", layer.y1 - layer.y0)
+        if i and not math.isclose(layer.y0, layers[i - 1].y1, rel_tol=0.0, abs_tol=1e-12 * width):
+            raise InputError(
+                f"layer {layer.name!r} starts at y0={layer.y0!r}, must start where "
+                f"{layers[i - 1].name!r} ends (y1={layers[i - 1].y1!r})"
+            )
+    return width
+
+
+class _Stack:
+    """An open gmsh model of the stacked layers; `mesh(h)` (re)meshes it."""
+
+    def __init__(self, width, layers):
+        self.width, self.layers = width, list(layers)
+        gmsh.initialize(interruptible=False)
+        try:
+            gmsh.option.setNumber("General.Terminal", 0)
+            gmsh.option.setNumber("General.Verbosity", 0)
+            gmsh.option.setNumber("Mesh.Algorithm", 6)  # Frontal-Delaunay
+            gmsh.option.setNumber("Mesh.MaxNumThreads2D", os.cpu_count() or 1)  # layers in parallel
+            gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+            gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+            gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+            gmsh.model.add("stack")
+            self._build()
+        except BaseException:
+            gmsh.finalize()
+            raise
+
+    def _build(self):
+        geo, w = gmsh.model.geo, self.width
+        levels = [self.layers[0].y0] + [layer.y1 for layer in self.layers]
+        # horizontal level k: two lines (0 -> W/2 -> W), shared by adjacent layers
+        corners, self.level_lines = [], []
+        for y in levels:
+            p = [geo.addPoint(x, y, 0.0) for x in (0.0, 0.5 * w, w)]
+            corners.append((p[0], p[2]))
+            self.level_lines.append([geo.addLine(p[0], p[1]), geo.addLine(p[1], p[2])])
+        self.surfaces = []
+        for k in range(len(self.layers)):
+            right = geo.addLine(corners[k][1], corners[k + 1][1])
+            left = geo.addLine(corners[k + 1][0], corners[k][0])
+            bottom, top = self.level_lines[k], self.level_lines[k + 1]
+            loop = geo.addCurveLoop([bottom[0], bottom[1], right, -top[1], -top[0], left])
+            self.surfaces.append(geo.addPlaneSurface([loop]))
+        geo.synchronize()
+
+    def mesh(self, h: float) -> TriMesh:
+        gmsh.model.mesh.clear()
+        gmsh.option.setNumber("Mesh.MeshSizeMin", h)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", h)
+        gmsh.model.mesh.generate(2)
+        tags, xyz, _ = gmsh.model.mesh.getNodes()
+        index = np.zeros(int(tags.max()) + 1, dtype=np.int64)
+        index[tags.astype(np.int64)] = np.arange(len(tags))
+        nodes = xyz.reshape(-1, 3)[:, :2].copy()
+
+        def connectivity(dim, tag, etype, npe):
+            types, _, conn = gmsh.model.mesh.getElements(dim, tag)
+            parts = [c for t, c in zip(types, conn) if t == etype]
+            conn = np.concatenate(parts) if parts else np.zeros(0, dtype=np.uint64)
+            return index[conn.astype(np.int64)].reshape(-1, npe)
+
+        tris, region = [], []
+        for r, s in enumerate(self.surfaces):
+            t = connectivity(2, s, _TRIANGLE, 3)
+            tris.append(t)
+            region.append(np.full(len(t), r, dtype=np.int64))
+        triangles = np.concatenate(tris)
+        a, b, c = (nodes[triangles[:, i]] for i in range(3))
+        cw = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]) < 0
+        triangles[cw] = triangles[cw][:, [0, 2, 1]]
+
+        level_edges = []
+        for lines in self.level_lines:
+            e = np.concatenate([connectivity(1, ln, _LINE, 2) for ln in lines])
+            level_edges.append(e[np.argsort(nodes[e].mean(axis=1)[:, 0], kind="stable")])
+        named = {}
+        for k, layer in enumerate(self.layers):
+            named[f"{layer.name}.bottom"] = level_edges[k]
+            named[f"{layer.name}.top"] = level_edges[k + 1]
+        return TriMesh(nodes, triangles, np.concatenate(region),
+                       tuple(layer.name for layer in self.layers), named, float(h))
+
+    def close(self):
+        gmsh.finalize()
+
+
+def mesh_layers(width: float, layers, h: float) -> TriMesh:
+    """Mesh the stack of `layers` (bottom to top, contiguous) with uniform size `h`."""
+    width = _check_stack(width, layers)
+    h = positive("h", h)
+    stack = _Stack(width, layers)
+    try:
+        return stack.mesh(h)
+    finally:
+        stack.close()
+
+
+def mesh_to_target(width: float, layers, target: int, region: str, rtol: float = 0.005,
+                   max_iter: int = 12) -> TriMesh:
+    """Mesh the stack so that layer `region` holds `target` triangles within `rtol`.
+
+    N(h) ~ C/h^2: start from equilateral triangles, h0 = sqrt(4A/(sqrt(3) N)), then
+    secant steps on log N vs log h (slope clipped to [1, 3]), falling back to the
+    geometric mean of the bracketing sizes when a step leaves the bracket. The
+    mesh returned is the one whose count was accepted (TriMesh.elements_in).
+    Raises InputError for a target outside [MIN_TARGET, MAX_TARGET] or one not met
+    within max_iter meshes (the closest count is named).
+    """
+    width = _check_stack(width, layers)
+    names = [layer.name for layer in layers]
+    if region not in names:
+        raise InputError(f"region={region!r} is not one of {', '.join(map(repr, names))}")
+    if isinstance(target, bool) or int(target) != target:
+        raise InputError(f"elements={target!r} must be an integer")
+    target = int(in_range("elements", target, MIN_TARGET, MAX_TARGET))
+    rtol = in_range("rtol", rtol, 0.0, 1.0, lo_open=True)
+    layer = layers[names.index(region)]
+    area = width * (layer.y1 - layer.y0)
+    h = math.sqrt(4.0 * area / (math.sqrt(3.0) * target))
+    small, large = 0.0, math.inf  # bracket: counts above / below target
+    prev = None
+    best = None
+    stack = _Stack(width, layers)
+    try:
+        for _ in range(max_iter):
+            mesh = stack.mesh(h)
+            n = mesh.elements_in(region)
+            if best is None or abs(n - target) < abs(best[1] - target):
+                best = (h, n)
+            if abs(n - target) <= rtol * target:
+                return mesh
+            if n > target:
+                small = max(small, h)
+            else:
+                large = min(large, h)
+            slope = 2.0
+            if prev is not None and prev[1] != n and prev[0] != h:
+                slope = -math.log(n / prev[1]) / math.log(h / prev[0])
+                slope = min(max(slope, 1.0), 3.0)
+            prev = (h, n)
+            h_new = h * (n / target) ** (1.0 / slope)
+            if not small < h_new < large:
+                h_new = math.sqrt(small * large) if math.isfinite(large) and small > 0 else h_new
+            h = h_new
+    finally:
+        stack.close()
+    raise InputError(
+        f"elements={target!r} could not be reached within {rtol:.2%} in {max_iter} meshes "
+        f"(closest: {best[1]} triangles at h={best[0]:.6g})"
+    )
