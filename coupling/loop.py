@@ -1,0 +1,69 @@
+"""The coupled time loop: particles, interface and platens exchange forces every step.
+
+Per step: particle pair forces -> interface forces on discs and platen nodes ->
+FE internal forces -K u (dynamic FE platens) -> leapfrog update of the platen nodes
+and of the particles (dem's update, the same scheme for both). Quasi-static FE
+platens are frozen inside a call; the caller re-solves them between calls.
+"""
+from __future__ import annotations
+
+from numba import njit
+
+from coupling.interface import interface_forces
+from dem import kernels as kr
+from dem.kernels import FAST
+
+P_STRAIN = 7  # ledger slot of the platens that holds their strain energy (BANK is unused there)
+
+
+@njit(**FAST)
+def fe_internal(indptr, indices, data, pq, pq0, pf):
+    """pf -= K u for DOF 2a + c (u: node displacement); returns 1/2 u.K u."""
+    nn = pq.shape[1]
+    e = 0.0
+    for row in range(2 * nn):
+        acc = 0.0
+        for k in range(indptr[row], indptr[row + 1]):
+            col = indices[k]
+            acc += data[k] * (pq[col % 2, col // 2] - pq0[col % 2, col // 2])
+        a = row // 2
+        c = row % 2
+        pf[c, a] -= acc
+        e += 0.5 * acc * (pq[c, a] - pq0[c, a])
+    return e
+
+
+@njit(**FAST)
+def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
+                    drift_limit, B, C, mu, EV, ledger, diag, r,
+                    PP, PBC, pq0, pfext0, K, dynamic, pledger, pdiag, I, kind, mu_i, iout):
+    """Up to nsteps coupled steps; returns (steps done, status) like dem's advance.
+    PP, PBC: platen nodes and their supports/loads (dem layout); I: interface arrays
+    (face_start, face_sign, fX0, fowner, cp, cf, g0, us, kn, ks)."""
+    q, v, f, fr, m = P
+    pq, pv, pf, pfr, pm = PP
+    face_start, face_sign, fX0, fowner, cp, cf, g0, us, kn, ks = I
+    bk = PBC[1]
+    bp = PBC[2]
+    pfext = PBC[5]
+    indptr, indices, data = K
+    for s in range(nsteps):
+        step = step0 + s
+        k0 = kr.pair_step(step, dt, P, B, C, mu, EV, ledger, diag)
+        pf[:, :] = 0.0
+        interface_forces(q, v, f, r, pq, pq0, pv, pf, face_start, face_sign, fX0, fowner,
+                         cp, cf, g0, us, kn, ks, kind, mu_i, dt, iout)
+        ramp = kr.ramp_factor(step, ramp_steps)
+        if dynamic:
+            pledger[P_STRAIN] = fe_internal(indptr, indices, data, pq, pq0, pf)
+            for e in range(bk.shape[0]):
+                pfext[bk[e], bp[e]] = ramp * pfext0[bk[e], bp[e]]
+            kr.integrate(pq, pv, pf, pfr, pm, PBC[0], bk, bp, PBC[3], PBC[4], pfext, PBC[6], PBC[7],
+                         0.0, 0.0, ramp, dt, local_damping, viscous_damping, pledger, pdiag)
+        kr.update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, EV, ledger, diag)
+        status = kr.step_status(ledger, diag, drift_limit)
+        if status == kr.OK:
+            status = kr.step_status(pledger, pdiag, 1e300)
+        if status != kr.OK:
+            return s + 1, status
+    return nsteps, kr.OK

@@ -1,0 +1,181 @@
+"""Platens as seen by the coupled loop: FE bodies (explicit or quasi-static) or rigid bodies.
+
+All platens of a scene form one system of nodes with arrays shaped (3, nn) like the
+particles' (rows x, y and an unused, fixed rotation), so dem's leapfrog update serves
+them too. An FE platen contributes its mesh nodes (lumped mass, stiffness K); a rigid
+platen contributes one node (the body: mass rho W h t, x fixed, y free or driven).
+A face is the polyline facing the specimen; each face node is owned by a system node
+(itself for FE, the body for rigid) and sits at X0 + (q - q0)[owner].
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from brittle import checks
+from fem.platen import build_platen
+
+MODELS = ("fe-dynamic", "fe-static", "rigid")
+SIDES = ("bottom", "top")
+
+
+@dataclass(frozen=True)
+class PlatenSpec:
+    """Steel platen defaults of design.md: as wide as the specimen, 2 cm thick."""
+
+    model: str = "fe-static"
+    thickness: float = 0.02
+    E: float = 210e9
+    nu: float = 0.3
+    rho: float = 7850.0
+    elements_along_width: int | None = None  # FE mesh; None: about one element per 2 particle diameters
+
+    def __post_init__(self):
+        checks.choice("platen model", self.model, MODELS)
+        checks.positive("platen thickness", self.thickness)
+        checks.positive("platen E", self.E)
+        checks.in_range("platen nu", self.nu, -1.0, 0.5, lo_open=True, hi_open=True)
+        checks.positive("platen rho", self.rho)
+
+
+@dataclass
+class PlatenSystem:
+    """Nodes of every platen (arrays (3, nn)), faces, loads and the FE stiffness."""
+
+    model: str
+    q0: np.ndarray
+    m: np.ndarray
+    fixed: np.ndarray
+    fext0: np.ndarray                 # full applied nodal load (ramped in the loop)
+    K: sp.csr_matrix                  # 2 nn x 2 nn, DOF 2a + c (zero for rigid bodies)
+    face_start: np.ndarray
+    face_sign: np.ndarray
+    fX0: np.ndarray                   # (2, nf) reference positions of the face nodes
+    fowner: np.ndarray
+    names: list = field(default_factory=list)
+    node_slices: list = field(default_factory=list)
+    top_face_nodes: np.ndarray = None  # nodes whose y carries the top load or velocity
+
+    def __post_init__(self):
+        nn = self.q0.shape[1]
+        self.q = self.q0.copy()
+        self.v = np.zeros((3, nn))
+        self.f = np.zeros((3, nn))
+        self.fr = np.zeros((3, nn))
+        self.fext = np.zeros((3, nn))
+        self.vpres = np.zeros((3, nn))
+        self.fb_prev = np.zeros((3, nn))
+        self.dx_prev = np.zeros((3, nn))
+        self.ledger = np.zeros(8)
+        self.diag = np.zeros(5)
+        Kc = self.K.tocsr()
+        self.K_arrays = (Kc.indptr.astype(np.int64), Kc.indices.astype(np.int64), Kc.data)
+
+    @property
+    def n(self) -> int:
+        return self.q0.shape[1]
+
+    @property
+    def dynamic(self) -> bool:
+        return self.model != "fe-static"
+
+    @property
+    def displacement(self) -> np.ndarray:
+        return self.q - self.q0
+
+    def faces(self):
+        """(X (2, m), sign) per face in the current configuration (for contact search)."""
+        X = self.fX0 + (self.q - self.q0)[:2, self.fowner]
+        return [(X[:, a:b], s) for a, b, s in zip(self.face_start[:-1], self.face_start[1:], self.face_sign)]
+
+    def strain_energy(self) -> float:
+        u = self.displacement[:2].T.ravel()
+        return 0.5 * float(u @ (self.K @ u))
+
+    def total_face_force(self, name: str) -> np.ndarray:
+        """Sum of the interface forces on a platen's nodes (x, y) at the last step."""
+        sl = self.node_slices[self.names.index(name)]
+        return self.f[:2, sl].sum(axis=1)
+
+
+def _rigid(side, width, y_face, spec, t):
+    """One body node at the platen's centroid; face: the straight edge facing the specimen."""
+    h = spec.thickness
+    yc = y_face - 0.5 * h if side == "bottom" else y_face + 0.5 * h
+    mass = spec.rho * width * h * t
+    q0 = np.array([[0.5 * width], [yc], [0.0]])
+    m = np.array([[mass], [mass], [mass * (width ** 2 + h ** 2) / 12.0]])
+    fixed = np.array([[True], [side == "bottom"], [True]])
+    face = np.array([[0.0, width], [y_face, y_face]])
+    return q0, m, fixed, sp.csr_matrix((2, 2)), face, np.zeros(2, np.int64), np.zeros(0, np.int64), None
+
+
+def _fe(side, width, y_face, spec, t, n_el):
+    """FE platen body from fem.platen: mesh nodes, lumped mass, stiffness, faces."""
+    body = build_platen(width, spec.thickness, y_face, side, spec.E, spec.nu, spec.rho, t, n_along=n_el)
+    nn = body.nodes.shape[0]
+    q0 = np.zeros((3, nn))
+    q0[:2] = body.nodes.T
+    mass = body.mass.reshape(nn, 2).T
+    m = np.vstack([mass, np.ones((1, nn))])
+    fixed = np.zeros((3, nn), dtype=bool)
+    fixed[2] = True
+    fd = np.asarray(body.fixed_dofs, dtype=np.int64)
+    fixed[fd % 2, fd // 2] = True
+    face_nodes = np.asarray(body.contact_nodes, dtype=np.int64)
+    load_nodes = np.asarray(body.load_face_nodes, dtype=np.int64) if side == "top" else None
+    return q0, m, fixed, body.K, body.nodes[face_nodes].T.copy(), face_nodes, load_nodes, body
+
+
+def build_platens(spec: PlatenSpec, width, y_bottom, y_top, thickness_t, *, load=("pressure", 0.0),
+                  n_el=None) -> PlatenSystem:
+    """Bottom platen (fixed: its bottom face for FE, the body for rigid) with its face at
+    y_bottom and top platen with its face at y_top, loaded by ('pressure', p [Pa]) on its top
+    face or driven by ('velocity', v [m/s], negative = downward)."""
+    kind, value = load
+    checks.choice("load", kind, ("pressure", "velocity"))
+    parts = []
+    for side, y in (("bottom", y_bottom), ("top", y_top)):
+        if spec.model == "rigid":
+            parts.append(_rigid(side, width, y, spec, thickness_t))
+        else:
+            parts.append(_fe(side, width, y, spec, thickness_t, n_el))
+    q0s, ms, fixeds, Ks, faces, owners, slices = [], [], [], [], [], [], []
+    offset = 0
+    top_nodes = None
+    fext0 = []
+    for side, (q0, m, fixed, K, face, owner, load_nodes, body) in zip(SIDES, parts):
+        nn = q0.shape[1]
+        fx = np.zeros((3, nn))
+        if side == "top":
+            if spec.model == "rigid":
+                load_nodes = np.array([0])
+            if kind == "velocity":
+                fixed[1, load_nodes] = True
+            elif spec.model == "rigid":
+                fx[1, 0] = -value * width * thickness_t
+            else:
+                fx[:2] = body.pressure_forces(value).reshape(nn, 2).T
+            if spec.model != "rigid":  # pin one top-face node in x: no sideways drift
+                fixed[0, load_nodes[np.argmin(abs(q0[0, load_nodes] - 0.5 * width))]] = True
+            top_nodes = load_nodes + offset
+        q0s.append(q0)
+        ms.append(m)
+        fixeds.append(fixed)
+        Ks.append(K)
+        fext0.append(fx)
+        faces.append(face)
+        owners.append(owner + offset)
+        slices.append(slice(offset, offset + nn))
+        offset += nn
+    sizes = np.cumsum([0] + [f.shape[1] for f in faces])
+    system = PlatenSystem(model=spec.model, q0=np.hstack(q0s), m=np.hstack(ms), fixed=np.hstack(fixeds),
+                          fext0=np.hstack(fext0), K=sp.block_diag(Ks, format="csr"),
+                          face_start=sizes.astype(np.int64), face_sign=np.array([1.0, -1.0]),
+                          fX0=np.hstack(faces), fowner=np.concatenate(owners).astype(np.int64),
+                          names=list(SIDES), node_slices=slices, top_face_nodes=top_nodes)
+    if kind == "velocity":
+        system.vpres[1, top_nodes] = value
+    return system

@@ -1,0 +1,396 @@
+"""The Scene: what a run contains, and the coupled run built from it.
+
+A Scene declares the packing, the bond model, the platens, the specimen-platen
+interface, the loading and the damping; build() makes only what is declared (no FE
+assembly for rigid platens, no contact search when no bond can break, no platen
+nodes at all without platens). Signs and units: SI, per thickness t; forces positive
+along +x/+y, so a compressive platen load is a negative y force; pressures and
+stresses reported as positive numbers in compression; energies in J (J/m for t = 1 m).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from brittle import checks
+from coupling import interface as itf
+from coupling.loop import P_STRAIN, coupled_advance
+from coupling.platens import PlatenSpec, build_platens
+from dem import kernels as kr
+from dem import static
+from dem.bonds import STIFFNESS_RULES, baseline_stiffness, coordination_stiffness, install_bonds
+from dem.material import Material
+from dem.packing import Packing
+from dem.simulation import LEDGER_KEYS, Simulation, SimulationError
+
+
+@dataclass(frozen=True)
+class Pressure:
+    """Uniform pressure [Pa, > 0 compresses] on the top platen's outer face (or on the
+    top particles without platens), ramped linearly over ramp_steps."""
+    value: float
+    ramp_steps: int = 0
+
+
+@dataclass(frozen=True)
+class Velocity:
+    """Prescribed y velocity [m/s] of the top platen (or top particles); negative
+    compresses; ramped linearly over ramp_steps."""
+    value: float
+    ramp_steps: int = 0
+
+
+@dataclass
+class Scene:
+    packing: Packing
+    material: Material = field(default_factory=Material)
+    stiffness: str = "baseline"
+    calibration: object = 1.0            # global factor or per-bond array multiplying kn, ks
+    gap: float | None = None             # bond gap tolerance (default: the packing's)
+    platens: PlatenSpec | None = field(default_factory=PlatenSpec)
+    interface: str = "frictionless"
+    interface_friction: float | None = None  # mu of a 'frictional' interface (default material mu)
+    loading: object = field(default_factory=lambda: Pressure(1e6))
+    local_damping: float = 0.0
+    viscous_damping: float = 0.0
+    safety: float = 0.8
+    contacts: bool | None = None         # None: on when bonds can break
+    skin: float | None = None
+    quasi_static_every: int = 1          # steps between re-solves of 'fe-static' platens
+
+    def __post_init__(self):
+        checks.choice("stiffness", self.stiffness, STIFFNESS_RULES)
+        checks.choice("interface", self.interface, itf.KINDS)
+        if not isinstance(self.loading, (Pressure, Velocity)):
+            raise checks.InputError(f"loading={self.loading!r} must be Pressure(...) or Velocity(...)")
+        checks.positive_int("quasi_static_every", self.quasi_static_every)
+
+    def build(self) -> "CoupledRun":
+        return CoupledRun(self)
+
+
+def calibration_scene(packing: Packing, **kw) -> Scene:
+    """The paper's calibration setup: steel platens (FE, fixed bottom), 1 MPa on top."""
+    kw.setdefault("material", Material(E=30e9, nu=0.3, rho=2500.0))
+    return Scene(packing, **kw)
+
+
+class CoupledRun:
+    """Particles (dem.Simulation), platens and interface, stepped together."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        p, mat = scene.packing, scene.material
+        self.packing = p
+        gap = p.default_gap if scene.gap is None else scene.gap
+        bonds = install_bonds(p.x, p.y, p.r, gap, mat.thickness)
+        if scene.stiffness == "baseline":
+            baseline_stiffness(bonds, mat)
+        else:
+            coordination_stiffness(bonds, p.r, mat, p.width * p.height)
+        bonds.scale_stiffness(scene.calibration)
+        bonds.set_strength(mat)
+        contacts = scene.contacts if scene.contacts is not None else bool(
+            np.isfinite(mat.tensile_strength) or np.isfinite(mat.cohesion))
+        self.dem = Simulation(p.x, p.y, p.r, bonds, mat, contacts=contacts, skin=scene.skin,
+                              local_damping=scene.local_damping, viscous_damping=scene.viscous_damping,
+                              safety=1.0)
+        load = scene.loading
+        self.load = ("pressure", load.value) if isinstance(load, Pressure) else ("velocity", load.value)
+        self.ramp_steps = checks.positive_int("ramp_steps", load.ramp_steps, minimum=0)
+        self.dem.ramp_steps = self.ramp_steps
+        self.pl = None
+        if scene.platens is None:
+            self._particle_supports(gap)
+        else:
+            self._platens(scene.platens, gap)
+        K, mass = self.global_stiffness(all_pairs=True)
+        self.dt_crit, limit = static.gershgorin_timestep(K, mass)
+        self.dem.dt_crit = self.dt_crit
+        self.dem.dt = self.dt = checks.in_range("safety", scene.safety, 0.0, 1.0, lo_open=True) * self.dt_crit
+        self.iout = np.zeros(3)
+        self._qs_solver = None
+
+    # ----- set-up -------------------------------------------------------------
+    def _particle_supports(self, gap):
+        """No platens: normal constraint on the bottom particles (one pinned in x) and the
+        load on the top particles (paper section 5)."""
+        p, sim = self.packing, self.dem
+        bottom = np.flatnonzero(p.y - p.r <= gap)
+        top = np.flatnonzero(p.y + p.r >= p.height - gap)
+        if bottom.size == 0 or top.size == 0:
+            raise checks.InputError("no particle touches the bottom or the top of the box: "
+                                    f"bottom {bottom.size}, top {top.size} within gap={gap:g} m")
+        sim.fix(bottom, dofs=("y",))
+        sim.fix(bottom[np.argmin(abs(p.x[bottom] - 0.5 * p.width))], dofs=("x",))
+        kind, value = self.load
+        if kind == "velocity":
+            sim.fix(top, dofs=("y",), velocity=value)
+        else:
+            share = 2 * p.r[top] / (2 * p.r[top]).sum()
+            sim.fext[1, top] = -value * p.width * self.scene.material.thickness * share
+        self.bottom_particles, self.top_particles = bottom, top
+
+    def _platens(self, spec: PlatenSpec, gap):
+        p, mat = self.packing, self.scene.material
+        n_el = spec.elements_along_width or max(10, int(round(p.width / (4.0 * p.r.mean()))))
+        self.pl = build_platens(spec, p.width, 0.0, p.height, mat.thickness, load=self.load, n_el=n_el)
+        faces = self.pl.faces()
+        cp, cf = itf.candidates(p.x, p.y, p.r, faces, gap)
+        pl = self.pl
+        _, _, _, _, _, dist = itf.contact_frames(self.dem.q, cp, cf, pl.face_start, pl.face_sign, pl.fX0,
+                                                 pl.fowner, pl.q, pl.q0)
+        kn = np.full(cp.size, 2.0 * mat.E * mat.thickness)
+        self.iface = {"p": cp, "face": cf, "g0": dist - p.r[cp], "us": np.zeros(cp.size), "kn": kn,
+                      "ks": kn * (mat.G / mat.E)}
+        self.kind = itf.KINDS.index(self.scene.interface)
+        self.mu_i = mat.mu if self.scene.interface_friction is None else checks.non_negative(
+            "interface_friction", self.scene.interface_friction)
+        if self.scene.interface == "frictionless" or self.kind == itf.FRICTIONLESS:
+            # the specimen may slide as a whole: pin the bottom-face particle nearest the centre in x
+            bot = cp[cf == 0]
+            if bot.size:
+                self.dem.fix(bot[np.argmin(abs(p.x[bot] - 0.5 * p.width))], dofs=("x",))
+
+    # ----- global linear system ------------------------------------------------
+    def global_stiffness(self, all_pairs=False):
+        """K of particles (3N DOFs), platen nodes (2 per node) and interface springs, and
+        the mass of every DOF. all_pairs: include broken bonds and contacts (time step)."""
+        sim = self.dem
+        b = sim.bonds
+        n3 = 3 * sim.n
+        if all_pairs:
+            c = sim.contact_arrays
+            sel = np.ones(b.n, bool)
+            i, j = np.concatenate([b.i, c["i"]]), np.concatenate([b.j, c["j"]])
+            ratio = np.concatenate([b.ratio_i, c["ratio"]])
+            kn, ks = np.concatenate([b.kn, c["kn"]]), np.concatenate([b.ks, c["ks"]])
+        else:
+            sel = b.intact
+            i, j, ratio, kn, ks = b.i[sel], b.j[sel], b.ratio_i[sel], b.kn[sel], b.ks[sel]
+        Kd = static.spring_stiffness(sim.n, sim.q[0], sim.q[1], i, j, ratio, kn, ks)
+        mass = sim.m.T.ravel()
+        if self.pl is None:
+            return Kd, mass
+        pl = self.pl
+        n2 = 2 * pl.n
+        N = n3 + n2
+        K = sp.block_diag([Kd, pl.K], format="csr")
+        rows, cols, vals = self._interface_triplets(n3)
+        K = K + sp.coo_matrix((vals, (rows, cols)), shape=(N, N)).tocsr()
+        return K, np.concatenate([mass, pl.m[:2].T.ravel()])
+
+    def _interface_operators(self, n3):
+        """Rows B_n, B_t (m x 7) and DOF maps of the linearised interface springs:
+        delta = (u_p - u_e).n, slip = (u_p - u_e).t - r_p th_p, u_e = (1-s) u_a + s u_b."""
+        pl, it = self.pl, self.iface
+        a, b, s, nx, ny, _ = itf.contact_frames(self.dem.q, it["p"], it["face"], pl.face_start, pl.face_sign,
+                                               pl.fX0, pl.fowner, pl.q, pl.q0)
+        p = it["p"]
+        oa, ob = pl.fowner[a], pl.fowner[b]
+        tx, ty = -ny, nx
+        r = self.dem.r[p]
+        Bn = np.stack([nx, ny, 0 * nx, -(1 - s) * nx, -(1 - s) * ny, -s * nx, -s * ny], axis=1)
+        Bt = np.stack([tx, ty, -r, -(1 - s) * tx, -(1 - s) * ty, -s * tx, -s * ty], axis=1)
+        dofs = np.stack([3 * p, 3 * p + 1, 3 * p + 2, n3 + 2 * oa, n3 + 2 * oa + 1, n3 + 2 * ob, n3 + 2 * ob + 1],
+                        axis=1)
+        return Bn, Bt, dofs
+
+    def _interface_triplets(self, n3):
+        Bn, Bt, dofs = self._interface_operators(n3)
+        it = self.iface
+        ks = it["ks"] * (self.kind != itf.FRICTIONLESS)
+        vals = it["kn"][:, None, None] * Bn[:, :, None] * Bn[:, None, :] + ks[:, None, None] * Bt[:, :, None] * Bt[:, None, :]
+        rows = np.repeat(dofs[:, :, None], 7, axis=2)
+        cols = np.repeat(dofs[:, None, :], 7, axis=1)
+        return rows.ravel(), cols.ravel(), vals.ravel()
+
+    # ----- static solve -------------------------------------------------------
+    def solve_static(self) -> dict:
+        """One sparse solve of bonds, interface springs and platen FE stiffness together,
+        under the full load (pressure loading only). Frictional interfaces stick (linear).
+        Returns energies [J]: bonds, interface, platens, total; the bottom reaction and
+        the applied force [N, > 0 in compression]; displacements of particles (3, N)."""
+        if self.load[0] != "pressure":
+            raise checks.InputError("solve_static needs a Pressure loading (a prescribed velocity has no static state)")
+        sim = self.dem
+        n3 = 3 * sim.n
+        K, _ = self.global_stiffness()
+        f = sim._external().T.ravel()
+        fixed = sim.fixed.T.ravel()
+        if self.pl is not None:
+            f = np.concatenate([f, self.pl.fext0[:2].T.ravel()])
+            fixed = np.concatenate([fixed, self.pl.fixed[:2].T.ravel()])
+        u, reac = static.solve_supported(K, f, fixed)
+        b = sim.bonds
+        k = b.intact
+        e_b, _, _ = static.pair_energies(u[:n3], sim.q[0], sim.q[1], b.i[k], b.j[k], b.ratio_i[k], b.kn[k], b.ks[k])
+        out = {"u": u[:n3].reshape(sim.n, 3).T.copy(), "energy_bonds": float(e_b.sum()),
+               "energy_interface": 0.0, "energy_platens": 0.0}
+        if self.pl is not None:
+            up = u[n3:]
+            out["energy_platens"] = 0.5 * float(up @ (self.pl.K @ up))
+            Bn, Bt, dofs = self._interface_operators(n3)
+            ue = u[dofs]
+            it = self.iface
+            ks = it["ks"] * (self.kind != itf.FRICTIONLESS)
+            out["energy_interface"] = 0.5 * float(np.sum(it["kn"] * (Bn * ue).sum(1) ** 2 + ks * (Bt * ue).sum(1) ** 2))
+            rb = reac[n3:].reshape(-1, 2)[self.pl.node_slices[0]]
+            out["reaction_bottom"] = float(rb[:, 1].sum())
+            out["platen_u"] = up.reshape(-1, 2).T.copy()
+        else:
+            out["reaction_bottom"] = float(reac[:n3].reshape(-1, 3)[self.bottom_particles, 1].sum())
+        out["applied_force"] = self.load[1] * self.packing.width * self.scene.material.thickness
+        out["energy_dem"] = out["energy_bonds"] + out["energy_interface"]
+        out["energy_total"] = out["energy_dem"] + out["energy_platens"]
+        return out
+
+    # ----- stepping -----------------------------------------------------------
+    def _advance(self, nsteps):
+        sim, pl = self.dem, self.pl
+        if pl is None:
+            sim._advance(nsteps)
+            return
+        chunk = nsteps if pl.dynamic else self.scene.quasi_static_every
+        while nsteps > 0:
+            n = min(chunk, nsteps)
+            P, BC, B, C, EV = sim.kernel_args()
+            boundary = pl.fixed | (pl.fext0 != 0.0)
+            bk, bp = (a.astype(np.int64) for a in np.nonzero(boundary))
+            PP = (pl.q, pl.v, pl.f, pl.fr, pl.m)
+            PBC = (boundary, bk, bp, pl.fixed, pl.vpres, pl.fext, pl.fb_prev, pl.dx_prev)
+            it = self.iface
+            I = (pl.face_start, pl.face_sign, pl.fX0, pl.fowner, it["p"], it["face"], it["g0"], it["us"],
+                 it["kn"], it["ks"])
+            done, status = coupled_advance(
+                n, sim.step_count, self.dt, self.ramp_steps, P, BC, sim.gravity[0], sim.gravity[1],
+                sim.local_damping, sim.viscous_damping, sim.drift_limit, B, C, sim.material.mu, EV,
+                sim.ledger, sim.diag, sim.r, PP, PBC, pl.q0, pl.fext0, pl.K_arrays, pl.dynamic,
+                pl.ledger, pl.diag, I, self.kind, self.mu_i, self.iout)
+            sim.step_count += done
+            sim.time += done * self.dt
+            nsteps -= done
+            if status == kr.NOT_FINITE:
+                raise SimulationError(sim.diagnose())
+            sim.after_chunk(status)
+            if not pl.dynamic:
+                self._solve_platens_quasi_static()
+
+    def _solve_platens_quasi_static(self):
+        """Platens in equilibrium with the current particle positions: one Newton step
+        (K_p + K_i) du = f_load + f_interface - K_p u with K_i the interface springs'
+        platen block (a plain staggered update with massless platens is unstable). The
+        load's work is the trapezoid over the change of u; strain energy 1/2 u.K_p u."""
+        pl = self.pl
+        n3 = 3 * self.dem.n
+        if self._qs_solver is None:
+            free = np.flatnonzero(~pl.fixed[:2].T.ravel())
+            rows, cols, vals = self._interface_triplets(n3)
+            keep = (rows >= n3) & (cols >= n3)
+            Ki = sp.coo_matrix((vals[keep], (rows[keep] - n3, cols[keep] - n3)), shape=pl.K.shape).tocsr()
+            self._qs_free = free
+            self._qs_solver = spla.splu((pl.K + Ki)[free][:, free].tocsc())
+            self._platen_load_prev = np.zeros(2 * pl.n)
+        ramp = kr.ramp_factor(self.dem.step_count - 1, self.ramp_steps)
+        fl = ramp * pl.fext0[:2].T.ravel()
+        u_old = pl.displacement[:2].T.ravel()
+        rhs = pl.f[:2].T.ravel() + fl - pl.K @ u_old
+        u = u_old.copy()
+        u[self._qs_free] += self._qs_solver.solve(rhs[self._qs_free])
+        pl.ledger[kr.W_EXT] += 0.5 * float((self._platen_load_prev + fl) @ (u - u_old))
+        self._platen_load_prev = fl
+        pl.q[:2] = pl.q0[:2] + u.reshape(-1, 2).T
+        pl.v[:2] = ((u - u_old) / (self.dt * self.scene.quasi_static_every)).reshape(-1, 2).T
+        pl.ledger[P_STRAIN] = 0.5 * float(u @ (pl.K @ u))
+
+    def run(self, steps=None, *, until=None, record_every=0, callback=None, progress=None):
+        """Advance `steps` steps, or until the simulated time `until` [s]. With record_every
+        = k > 0, the energy terms are recorded every k steps and returned as arrays."""
+        if (steps is None) == (until is None):
+            raise checks.InputError(f"steps={steps!r}, until={until!r}: give exactly one")
+        if steps is None:
+            steps = int(np.ceil((checks.positive("until", until) - self.dem.time) / self.dt))
+        steps = checks.positive_int("steps", steps, minimum=0)
+        chunk = record_every if record_every > 0 else max(steps, 1)
+        rows, done = [], 0
+        while done < steps:
+            n = min(chunk, steps - done)
+            self._advance(n)
+            done += n
+            if record_every > 0:
+                e = self.energy()
+                rows.append({"step": self.dem.step_count, "time": self.dem.time, **e})
+                if callback is not None:
+                    callback(self)
+            if progress is not None:
+                progress.update(n)
+        if record_every > 0:
+            return {k: np.array([row[k] for row in rows]) for k in rows[0]} if rows else {}
+        return None
+
+    def unbalanced_force_ratio(self) -> float:
+        d = self.dem.diag
+        unb, nfree = d[kr.SUM_UNBALANCED], d[kr.N_FREE]
+        pair, npair = d[kr.SUM_PAIR_FORCE] + self.iout[itf.SUM_IFACE_FORCE], d[kr.N_PAIRS]
+        if self.pl is not None:
+            npair += self.iface["p"].size
+            if self.pl.dynamic:
+                unb += self.pl.diag[kr.SUM_UNBALANCED]
+                nfree += self.pl.diag[kr.N_FREE]
+        if nfree == 0 or pair == 0:
+            return 0.0
+        return (unb / nfree) / (pair / max(npair, 1))
+
+    def relax(self, tol=1e-5, *, max_steps=2_000_000, check_every=200, local_damping=0.7):
+        """Dynamic relaxation (Cundall local damping on particles and platen nodes) until the
+        unbalanced-force ratio < tol. Returns the steps taken."""
+        checks.positive("tol", tol)
+        sim = self.dem
+        saved = sim.local_damping
+        sim.local_damping = local_damping
+        try:
+            taken = 0
+            while taken < max_steps:
+                self._advance(check_every)
+                taken += check_every
+                ratio = self.unbalanced_force_ratio()
+                if taken > max(check_every, self.ramp_steps) and ratio < tol:
+                    return taken
+            raise SimulationError(f"relax: unbalanced-force ratio {ratio:.3g} still above tol={tol:g} after "
+                                  f"max_steps={max_steps}; raise max_steps or tol")
+        finally:
+            sim.local_damping = saved
+
+    # ----- results ------------------------------------------------------------
+    def energy(self) -> dict:
+        """Energy ledger of the whole run [J]: boundary work (particles' supports and loads,
+        platen loads and supports), stored (bonds, contacts, interface, platens), kinetic,
+        dissipated (damping, friction incl. interface, fracture), residual."""
+        e = dict(zip(LEDGER_KEYS, map(float, self.dem.ledger)))
+        e["interface_energy"] = float(self.iout[itf.U_IFACE])
+        e["friction_dissipation"] += float(self.iout[itf.D_IFACE])
+        e["platen_energy"] = 0.0
+        if self.pl is not None:
+            pl = self.pl.ledger
+            e["boundary_work"] += float(pl[kr.W_EXT])
+            e["kinetic_energy"] += float(pl[kr.KINETIC]) if self.pl.dynamic else 0.0
+            e["damping_dissipation"] += float(pl[kr.D_DAMP])
+            e["platen_energy"] = float(pl[P_STRAIN])
+        stored = sum(e[k] for k in ("bond_energy", "contact_energy", "interface_energy", "platen_energy",
+                                    "kinetic_energy", "damping_dissipation", "friction_dissipation",
+                                    "fracture_dissipation", "bank"))
+        e["residual"] = e["boundary_work"] - stored
+        e["residual_fraction"] = e["residual"] / abs(e["boundary_work"]) if e["boundary_work"] else 0.0
+        return e
+
+    def reaction_bottom(self) -> float:
+        """Compressive force [N] the bottom support carries at the last step."""
+        if self.pl is None:
+            return float(self.dem.fb_prev[1, self.bottom_particles].sum())
+        sl = self.pl.node_slices[0]
+        if self.pl.dynamic:  # reactions of the fixed DOFs
+            return float(self.pl.fb_prev[1, sl].sum())
+        return float(-self.pl.f[1, sl].sum())  # quasi-static: the interface load it carries
