@@ -25,7 +25,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from brittle.checks import choice, positive
-from fem.elasticity import PlaneElasticity, edge_pressure_forces, factorize, lame
+from fem.elasticity import PLANES, PlaneElasticity, edge_pressure_forces, factorize, lame
 from fem.mesh import Layer, TriMesh, mesh_layers, mesh_to_target
 from fem.platen import STEEL_E, STEEL_NU
 
@@ -36,7 +36,7 @@ DEFAULT_ELEMENTS = 91_612  # the paper's FE specimen
 
 def analytic_energy(pressure, width, height, E, nu, t=1.0, plane="strain") -> float:
     """Strain energy of a W x H specimen under uniaxial stress p, free lateral faces."""
-    factor = (1.0 - nu**2) if choice("plane", plane, ("strain", "stress")) == "strain" else 1.0
+    factor = (1.0 - nu**2) if choice("plane", plane, PLANES) == "strain" else 1.0
     return pressure**2 * factor * width * height * t / (2.0 * E)
 
 
