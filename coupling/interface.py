@@ -63,15 +63,16 @@ def locate(x, y, lo, hi, sign, fX0, fowner, pq, pq0):
 
 @njit(**FAST)
 def interface_forces(q, v, f, r, pq, pq0, pv, pf, face_start, face_sign, fX0, fowner,
-                     cp, cf, g0, us, kn, ks, kind, mu, dt, out):
-    """Add interface forces to the discs (f) and the platen DOFs (pf); out = [stored
-    energy, dissipated by friction this call, sum of |Fn| + |Fs|]."""
+                     cp, cf, g0, us, kn, ks, kinds, mu, dt, out):
+    """Add interface forces to the discs (f) and the platen DOFs (pf); kinds: per contact;
+    out = [stored energy, dissipated by friction (accumulated), sum of |Fn| + |Fs|]."""
     u = 0.0
     lost = 0.0
     fsum = 0.0
     for c in range(cp.shape[0]):
         p = cp[c]
         face = cf[c]
+        kind = kinds[c]
         a, b, s, nx, ny, dist = locate(q[0, p], q[1, p], face_start[face], face_start[face + 1],
                                        face_sign[face], fX0, fowner, pq, pq0)
         delta = dist - r[p] - g0[c]

@@ -36,13 +36,13 @@ def fe_internal(indptr, indices, data, pq, pq0, pf):
 @njit(**FAST)
 def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
                     drift_limit, B, C, mu, EV, ledger, diag, r,
-                    PP, PBC, pq0, pfext0, K, dynamic, pledger, pdiag, I, kind, mu_i, iout):
+                    PP, PBC, pq0, pfext0, K, dynamic, pledger, pdiag, I, mu_i, iout):
     """Up to nsteps coupled steps; returns (steps done, status) like dem's advance.
     PP, PBC: platen nodes and their supports/loads (dem layout); I: interface arrays
-    (face_start, face_sign, fX0, fowner, cp, cf, g0, us, kn, ks)."""
+    (face_start, face_sign, fX0, fowner, cp, cf, g0, us, kn, ks, kinds)."""
     q, v, f, fr, m = P
     pq, pv, pf, pfr, pm = PP
-    face_start, face_sign, fX0, fowner, cp, cf, g0, us, kn, ks = I
+    face_start, face_sign, fX0, fowner, cp, cf, g0, us, kn, ks, kinds = I
     bk = PBC[1]
     bp = PBC[2]
     pfext = PBC[5]
@@ -52,7 +52,7 @@ def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping,
         k0 = kr.pair_step(step, dt, P, B, C, mu, EV, ledger, diag)
         pf[:, :] = 0.0
         interface_forces(q, v, f, r, pq, pq0, pv, pf, face_start, face_sign, fX0, fowner,
-                         cp, cf, g0, us, kn, ks, kind, mu_i, dt, iout)
+                         cp, cf, g0, us, kn, ks, kinds, mu_i, dt, iout)
         ramp = kr.ramp_factor(step, ramp_steps)
         if dynamic:
             pledger[P_STRAIN] = fe_internal(indptr, indices, data, pq, pq0, pf)

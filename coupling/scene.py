@@ -60,6 +60,8 @@ class Scene:
     contacts: bool | None = None         # None: on when bonds can break
     skin: float | None = None
     quasi_static_every: int = 1          # steps between re-solves of 'fe-static' platens
+    faces: tuple | None = None           # y of the bottom and top platen faces (default: the
+                                         # specimen's extent, min(y - r) and max(y + r))
 
     def __post_init__(self):
         checks.choice("stiffness", self.stiffness, STIFFNESS_RULES)
@@ -108,19 +110,25 @@ class CoupledRun:
         else:
             self._platens(scene.platens, gap)
         K, mass = self.global_stiffness(all_pairs=True)
-        self.dt_crit, limit = static.gershgorin_timestep(K, mass)
+        idle = np.concatenate([self.dem.idle_frequency(), np.zeros(len(mass) - 3 * self.dem.n)])
+        self.dt_crit, limit = static.gershgorin_timestep(K, mass, idle)
+        if not np.isfinite(self.dt_crit):
+            raise checks.InputError("no spring and no possible contact: the scene has no time scale "
+                                    "(enable contacts or add bonds)")
         self.dem.dt_crit = self.dt_crit
         self.dem.dt = self.dt = checks.in_range("safety", scene.safety, 0.0, 1.0, lo_open=True) * self.dt_crit
         self.iout = np.zeros(3)
         self._qs_solver = None
+        self._platen_load_prev = None if self.pl is None else np.zeros(2 * self.pl.n)
 
     # ----- set-up -------------------------------------------------------------
     def _particle_supports(self, gap):
         """No platens: normal constraint on the bottom particles (one pinned in x) and the
         load on the top particles (paper section 5)."""
         p, sim = self.packing, self.dem
-        bottom = np.flatnonzero(p.y - p.r <= gap)
-        top = np.flatnonzero(p.y + p.r >= p.height - gap)
+        lo, hi = (p.y - p.r).min(), (p.y + p.r).max()
+        bottom = np.flatnonzero(p.y - p.r <= lo + gap)
+        top = np.flatnonzero(p.y + p.r >= hi - gap)
         if bottom.size == 0 or top.size == 0:
             raise checks.InputError("no particle touches the bottom or the top of the box: "
                                     f"bottom {bottom.size}, top {top.size} within gap={gap:g} m")
@@ -137,23 +145,51 @@ class CoupledRun:
     def _platens(self, spec: PlatenSpec, gap):
         p, mat = self.packing, self.scene.material
         n_el = spec.elements_along_width or max(10, int(round(p.width / (4.0 * p.r.mean()))))
-        self.pl = build_platens(spec, p.width, 0.0, p.height, mat.thickness, load=self.load, n_el=n_el)
-        faces = self.pl.faces()
-        cp, cf = itf.candidates(p.x, p.y, p.r, faces, gap)
-        pl = self.pl
-        _, _, _, _, _, dist = itf.contact_frames(self.dem.q, cp, cf, pl.face_start, pl.face_sign, pl.fX0,
-                                                 pl.fowner, pl.q, pl.q0)
-        kn = np.full(cp.size, 2.0 * mat.E * mat.thickness)
-        self.iface = {"p": cp, "face": cf, "g0": dist - p.r[cp], "us": np.zeros(cp.size), "kn": kn,
-                      "ks": kn * (mat.G / mat.E)}
+        lo, hi = self.scene.faces or ((p.y - p.r).min(), (p.y + p.r).max())
+        if not lo < hi:
+            raise checks.InputError(f"faces={self.scene.faces!r}: the bottom face must lie below the top face")
+        self.pl = build_platens(spec, p.width, lo, hi, mat.thickness, load=self.load, n_el=n_el)
         self.kind = itf.KINDS.index(self.scene.interface)
+        self.iface = self._interface_contacts(gap, None)
         self.mu_i = mat.mu if self.scene.interface_friction is None else checks.non_negative(
             "interface_friction", self.scene.interface_friction)
-        if self.scene.interface == "frictionless" or self.kind == itf.FRICTIONLESS:
+        if self.kind == itf.FRICTIONLESS:
             # the specimen may slide as a whole: pin the bottom-face particle nearest the centre in x
-            bot = cp[cf == 0]
+            it = self.iface
+            bot = it["p"][it["face"] == 0]
             if bot.size:
                 self.dem.fix(bot[np.argmin(abs(p.x[bot] - 0.5 * p.width))], dofs=("x",))
+
+    def _interface_contacts(self, gap, old):
+        """Interface contacts of discs within `gap` of a face. At installation (old None)
+        they take the scene's interface kind, stress-free at the current gap; discs found
+        later touch with zero force at zero gap, compression only (frictional unless the
+        interface is frictionless). Existing contacts keep their state."""
+        p, mat, pl = self.packing, self.scene.material, self.pl
+        q = self.dem.q
+        cp, cf = itf.candidates(q[0], q[1], p.r, pl.faces(), gap)
+        _, _, _, _, _, dist = itf.contact_frames(q, cp, cf, pl.face_start, pl.face_sign, pl.fX0,
+                                                 pl.fowner, pl.q, pl.q0)
+        kn = np.full(cp.size, 2.0 * mat.E * mat.thickness)
+        new = {"p": cp, "face": cf, "g0": dist - p.r[cp], "us": np.zeros(cp.size), "kn": kn,
+               "ks": kn * (mat.G / mat.E), "kind": np.full(cp.size, self.kind, np.int64)}
+        if old is not None:
+            new["g0"][:] = 0.0
+            new["kind"][:] = itf.FRICTIONLESS if self.kind == itf.FRICTIONLESS else itf.FRICTIONAL
+            keys_old = old["p"] * 2 + old["face"]
+            order = np.argsort(keys_old)
+            keys = cp * 2 + cf
+            pos = np.searchsorted(keys_old[order], keys).clip(max=max(len(order) - 1, 0))
+            hit = keys_old[order][pos] == keys if len(order) else np.zeros(cp.size, bool)
+            for k in ("g0", "us", "kind"):
+                new[k][hit] = old[k][order][pos[hit]]
+            # keep installed contacts that moved out of reach (e.g. bonded ones)
+            lost = np.setdiff1d(keys_old, keys)
+            if lost.size:
+                keep = np.isin(keys_old, lost)
+                for k in new:
+                    new[k] = np.concatenate([new[k], old[k][keep]])
+        return new
 
     # ----- global linear system ------------------------------------------------
     def global_stiffness(self, all_pairs=False):
@@ -202,7 +238,7 @@ class CoupledRun:
     def _interface_triplets(self, n3):
         Bn, Bt, dofs = self._interface_operators(n3)
         it = self.iface
-        ks = it["ks"] * (self.kind != itf.FRICTIONLESS)
+        ks = it["ks"] * (it["kind"] != itf.FRICTIONLESS)
         vals = it["kn"][:, None, None] * Bn[:, :, None] * Bn[:, None, :] + ks[:, None, None] * Bt[:, :, None] * Bt[:, None, :]
         rows = np.repeat(dofs[:, :, None], 7, axis=2)
         cols = np.repeat(dofs[:, None, :], 7, axis=1)
@@ -236,7 +272,7 @@ class CoupledRun:
             Bn, Bt, dofs = self._interface_operators(n3)
             ue = u[dofs]
             it = self.iface
-            ks = it["ks"] * (self.kind != itf.FRICTIONLESS)
+            ks = it["ks"] * (it["kind"] != itf.FRICTIONLESS)
             out["energy_interface"] = 0.5 * float(np.sum(it["kn"] * (Bn * ue).sum(1) ** 2 + ks * (Bt * ue).sum(1) ** 2))
             rb = reac[n3:].reshape(-1, 2)[self.pl.node_slices[0]]
             out["reaction_bottom"] = float(rb[:, 1].sum())
@@ -264,18 +300,20 @@ class CoupledRun:
             PBC = (boundary, bk, bp, pl.fixed, pl.vpres, pl.fext, pl.fb_prev, pl.dx_prev)
             it = self.iface
             I = (pl.face_start, pl.face_sign, pl.fX0, pl.fowner, it["p"], it["face"], it["g0"], it["us"],
-                 it["kn"], it["ks"])
+                 it["kn"], it["ks"], it["kind"])
             done, status = coupled_advance(
                 n, sim.step_count, self.dt, self.ramp_steps, P, BC, sim.gravity[0], sim.gravity[1],
                 sim.local_damping, sim.viscous_damping, sim.drift_limit, B, C, sim.material.mu, EV,
                 sim.ledger, sim.diag, sim.r, PP, PBC, pl.q0, pl.fext0, pl.K_arrays, pl.dynamic,
-                pl.ledger, pl.diag, I, self.kind, self.mu_i, self.iout)
+                pl.ledger, pl.diag, I, self.mu_i, self.iout)
             sim.step_count += done
             sim.time += done * self.dt
             nsteps -= done
-            if status == kr.NOT_FINITE:
-                raise SimulationError(sim.diagnose())
+            rebuilds = sim.rebuilds
             sim.after_chunk(status)
+            if sim.rebuilds != rebuilds:
+                self.iface = self._interface_contacts(sim.skin, self.iface)
+                self._qs_solver = None
             if not pl.dynamic:
                 self._solve_platens_quasi_static()
 
@@ -293,7 +331,6 @@ class CoupledRun:
             Ki = sp.coo_matrix((vals[keep], (rows[keep] - n3, cols[keep] - n3)), shape=pl.K.shape).tocsr()
             self._qs_free = free
             self._qs_solver = spla.splu((pl.K + Ki)[free][:, free].tocsc())
-            self._platen_load_prev = np.zeros(2 * pl.n)
         ramp = kr.ramp_factor(self.dem.step_count - 1, self.ramp_steps)
         fl = ramp * pl.fext0[:2].T.ravel()
         u_old = pl.displacement[:2].T.ravel()

@@ -96,6 +96,7 @@ class Simulation:
         self.skin = float(skin) if skin is not None else 0.1 * float(r.mean())
         if contacts:
             checks.positive("skin", self.skin)
+        self.rebuilds = 0
         self._bond_keys = np.sort(bonds.i.astype(np.int64) * n + bonds.j)
         self._empty_contacts()
         self.q_ref = self.q.copy()
@@ -118,15 +119,24 @@ class Simulation:
                 f"(limited by particle {self._limiting_dof // 3}); use dt <= dt_crit")
         self._dt = value
 
+    def idle_frequency(self) -> np.ndarray:
+        """omega^2 per DOF (N*3) of a free disc meeting one contact of the stiffest kind
+        (2 E t, the platen interface's): 4 E t / m; zero when contacts are off."""
+        if not self.contacts:
+            return np.zeros(3 * self.n)
+        k = 2.0 * self.material.E * self.material.thickness
+        return (2.0 * k / self.m[0, :, None] * np.ones(3)).ravel()
+
     def critical_timestep(self):
-        """Gershgorin bound over bonds (intact or broken) and current contacts."""
+        """Gershgorin bound over bonds (intact or broken) and current contacts; discs that
+        no spring holds yet are bounded by idle_frequency()."""
         b, c = self.bonds, self.contact_arrays
         i = np.concatenate([b.i, c["i"]])
         j = np.concatenate([b.j, c["j"]])
         K = static.spring_stiffness(self.n, self.q[0], self.q[1], i, j,
                                     np.concatenate([b.ratio_i, c["ratio"]]),
                                     np.concatenate([b.kn, c["kn"]]), np.concatenate([b.ks, c["ks"]]))
-        return static.gershgorin_timestep(K, self.m.T.ravel())
+        return static.gershgorin_timestep(K, self.m.T.ravel(), self.idle_frequency())
 
     def _particles(self, which):
         idx = np.arange(self.n)[which] if not np.isscalar(which) else np.array([which])
@@ -195,6 +205,7 @@ class Simulation:
                                "ks": kn * (self.material.G / self.material.E), "us": us}
         self.q_ref[:] = self.q
         self.diag[kr.MAX_DRIFT] = 0.0
+        self.rebuilds += 1
 
     # ----- stepping -----------------------------------------------------------
     def run(self, steps: int, *, record_every: int = 0, callback=None, progress=None):

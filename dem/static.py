@@ -89,13 +89,16 @@ def solve_supported(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, *, rtol: f
     return u, reactions
 
 
-def gershgorin_timestep(K: sp.spmatrix, mass: np.ndarray) -> tuple[float, int]:
+def gershgorin_timestep(K: sp.spmatrix, mass: np.ndarray, idle=None) -> tuple[float, int]:
     """Critical step 2/omega_max, with omega_max^2 bounded by Gershgorin on the symmetric
     M^-1/2 K M^-1/2: omega^2 <= max_k sum_l |K_kl| / sqrt(m_k m_l) (a safe per-DOF bound,
-    rotations included, consistent in units). Returns (dt_crit, limiting DOF)."""
+    rotations included, consistent in units). `idle` (per DOF, omega^2) bounds DOFs that
+    no spring holds yet but a contact may (free particles). Returns (dt_crit, limiting DOF)."""
     s = 1.0 / np.sqrt(mass)
     A = sp.diags(s) @ abs(K) @ sp.diags(s)
     ratio = np.asarray(A.sum(axis=1)).ravel()
+    if idle is not None:
+        ratio = np.where(ratio > 0, ratio, idle)
     k = int(np.argmax(ratio))
     if ratio[k] <= 0:
         return np.inf, k

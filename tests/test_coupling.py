@@ -1,0 +1,135 @@
+"""Coupling consistency: particles against FE steel platens (issue: coupling layer)."""
+import math
+
+import numpy as np
+import pytest
+
+from coupling.platens import PlatenSpec
+from dem import static
+from dem.measure import affine_strain
+from coupling.scene import Pressure, Scene, Velocity, calibration_scene
+from dem.material import Material
+from dem.packing import Packing, hex_lattice, random_packing
+
+SIZE = 0.01
+
+
+@pytest.fixture(scope="module")
+def pack():
+    n = 200
+    return random_packing(n, SIZE, SIZE, radius=SIZE / math.sqrt(n * math.pi), seed=3)
+
+
+def scene(pack, model, **kw):
+    kw.setdefault("loading", Pressure(1e6, ramp_steps=1000))
+    return calibration_scene(pack, platens=PlatenSpec(model=model, elements_along_width=10), **kw).build()
+
+
+@pytest.mark.parametrize("model", ["rigid", "fe-static"])
+def test_action_reaction_every_step(pack, model):
+    run = scene(pack, model)
+    loaded = 0
+    for _ in range(300):
+        run.run(1)
+        on_particles = run.dem.f[:2].sum(axis=1)  # bonds cancel; what is left is the interface
+        on_platens = run.pl.f[:2].sum(axis=1)
+        scale = np.abs(run.pl.f[:2]).sum()
+        loaded += scale > 0
+        # round-off of the bond sums scales with the particle forces
+        assert np.all(np.abs(on_particles + on_platens) <= 1e-12 * (scale + np.abs(run.dem.f[:2]).sum()))
+    assert loaded > 100
+
+
+def test_undamped_coupled_run_conserves_energy(pack):
+    # a sudden load: waves go on; the error is O(dt^2) from contacts opening and closing
+    run = scene(pack, "fe-dynamic", loading=Pressure(1e6), safety=0.3)
+    rec = run.run(100_000, record_every=5000)
+    W = rec["boundary_work"]
+    assert W[-1] > 0
+    assert np.max(np.abs(rec["residual"])) < 5e-3 * W[-1]
+    assert rec["kinetic_energy"].max() > 0.05 * W[-1]  # really dynamic
+
+
+@pytest.mark.parametrize("model", ["rigid", "fe-dynamic"])
+def test_dynamic_relaxation_reaches_static_solution(pack, model):
+    run = scene(pack, model)
+    s = run.solve_static()
+    assert s["reaction_bottom"] == pytest.approx(s["applied_force"], rel=1e-10)
+    run.relax(tol=1e-9)
+    e = run.energy()
+    assert e["bond_energy"] == pytest.approx(s["energy_bonds"], rel=1e-3)
+    assert e["interface_energy"] == pytest.approx(s["energy_interface"], rel=1e-3)
+    assert run.reaction_bottom() == pytest.approx(s["applied_force"], rel=1e-6)
+
+
+def test_stiff_fe_platens_give_rigid_answer_and_models_agree(pack):
+    rigid = scene(pack, "rigid").solve_static()
+    stiff = calibration_scene(pack, platens=PlatenSpec(model="fe-static", E=210e12, elements_along_width=10),
+                              loading=Pressure(1e6)).build().solve_static()
+    assert stiff["energy_dem"] == pytest.approx(rigid["energy_dem"], rel=1e-3)
+    relaxed = {}
+    for model in ("fe-static", "fe-dynamic"):
+        run = scene(pack, model)
+        run.relax(tol=1e-7)
+        relaxed[model] = run.energy()
+    for key in ("bond_energy", "interface_energy", "platen_energy"):
+        assert relaxed["fe-static"][key] == pytest.approx(relaxed["fe-dynamic"][key], rel=1e-3)
+
+
+def test_hex_specimen_between_frictionless_platens_matches_lattice():
+    """Interior bonds: the lattice energy density 1/2 lambda tr(e)^2 + mu e:e (theory-notes,
+    lambda = sqrt3/4 (kn - ks), mu = sqrt3/4 (kn + ks)) at the interior strain; interface
+    springs: F^2/(2 kn_i) per face disc with F = p W t / columns; the whole specimen within
+    2 % above sigma^2 W_l H / (2 E_2D), sigma = p W / W_l on the lattice width W_l (the free
+    edges' softer boundary layer makes the difference)."""
+    p = hex_lattice(1200, 0.03, 0.03)
+    a, mat = p.info["spacing"], Material(E=30e9, nu=0.25)
+    pressure = 1e6
+    run = Scene(p, mat, platens=PlatenSpec(model="rigid"), loading=Pressure(pressure)).build()
+    s = run.solve_static()
+    u = s["u"]
+    b = run.dem.bonds
+    kn, ks = b.kn[0], b.ks[0]
+    e, _, _ = static.pair_energies(u.T.ravel(), p.x, p.y, b.i, b.j, b.ratio_i, b.kn, b.ks)
+    nc, nr, pitch = p.info["columns"], p.info["rows"], p.info["row_pitch"]
+    kx, ky = nc // 4, nr // 4
+    xl = p.x.min() + kx * a + a / 8
+    yl = p.y.min() + ky * pitch + pitch / 4
+    xh, yh = xl + (nc - 2 * kx - 1) * a, yl + 2 * ((nr - 2 * ky) // 2 - 1) * pitch
+    inside = lambda x, y: (x > xl) & (x < xh) & (y > yl) & (y < yh)  # noqa: E731
+    inner = inside(p.x, p.y)
+    eps = affine_strain(p.x[inner], p.y[inner], u[0, inner], u[1, inner])
+    lam, mu = math.sqrt(3) / 4 * (kn - ks), math.sqrt(3) / 4 * (kn + ks)
+    w = 0.5 * lam * np.trace(eps) ** 2 + mu * np.sum(eps * eps)
+    m = inside(0.5 * (p.x[b.i] + p.x[b.j]), 0.5 * (p.y[b.i] + p.y[b.j]))
+    assert e[m].sum() == pytest.approx(w * (xh - xl) * (yh - yl), rel=5e-3)
+    it = run.iface
+    assert it["p"].size == 2 * nc
+    F = pressure * p.width / nc
+    assert s["energy_interface"] == pytest.approx(it["p"].size * F ** 2 / (2 * it["kn"][0]), rel=2e-2)
+    E2d = 2 * math.sqrt(3) * kn * (kn + ks) / (3 * kn + ks)
+    sigma = pressure * p.width / (nc * a)  # the load p W t spread over the lattice's width
+    whole = sigma ** 2 / (2 * E2d) * nc * a * (p.y.max() - p.y.min())
+    assert whole < s["energy_bonds"] < 1.02 * whole  # free edges: a softer boundary layer
+
+
+def test_dropped_disc_contact_duration():
+    r = 1e-3
+    mat = Material(E=30e9, nu=0.25)
+    # 0.1 r above the floor: beyond the installation gap (0.05 r), found by the contact search
+    p = Packing(np.array([5e-3]), np.array([r + 0.1 * r]), np.array([r]), 0.01, 0.02)
+    run = Scene(p, mat, platens=PlatenSpec(model="rigid"), loading=Velocity(0.0), contacts=True,
+                safety=0.02, faces=(0.0, 0.02)).build()
+    assert run.iface["p"].size == 0
+    v0 = 2.0
+    run.dem.v[1, 0] = -v0
+    touching = []
+    for _ in range(8000):
+        run.run(1)
+        touching.append(run.energy()["interface_energy"] > 0)
+    touching = np.array(touching)
+    assert touching.any() and not touching[-1]
+    duration = touching.sum() * run.dt
+    m, k = run.dem.m[0, 0], 2 * mat.E * mat.thickness
+    assert duration == pytest.approx(math.pi * math.sqrt(m / k), rel=1e-2)
+    assert run.dem.v[1, 0] == pytest.approx(v0, rel=1e-2)  # elastic rebound
