@@ -198,7 +198,7 @@ def mesh_to_target(width: float, layers, target: int, region: str, rtol: float =
     names = [layer.name for layer in layers]
     if region not in names:
         raise InputError(f"region={region!r} is not one of {', '.join(map(repr, names))}")
-    if isinstance(target, bool) or int(target) != target:
+    if isinstance(target, bool) or not isinstance(target, (int, float, np.integer)) or int(target) != target:
         raise InputError(f"elements={target!r} must be an integer")
     target = int(in_range("elements", target, MIN_TARGET, MAX_TARGET))
     rtol = in_range("rtol", rtol, 0.0, 1.0, lo_open=True)

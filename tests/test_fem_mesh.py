@@ -62,5 +62,6 @@ def test_bad_geometry_refused():
         mesh_layers(0.1, [Layer("a", 0.0, 0.1), Layer("b", 0.2, 0.3)], 0.01)
     with pytest.raises(InputError, match="region='platen'"):
         mesh_to_target(0.1, STACK, 1000, "platen")
-    with pytest.raises(InputError, match="elements=1000.5"):
-        mesh_to_target(0.1, STACK, 1000.5, "specimen")
+    for bad in (1000.5, None, "1000"):
+        with pytest.raises(InputError, match=f"elements={bad!r}"):
+            mesh_to_target(0.1, STACK, bad, "specimen")
