@@ -1,0 +1,546 @@
+"""Particle packings: random (relaxed by overlap removal) and regular lattices.
+
+A packing is a set of discs (x, y, r) in the box [0, W]×[0, H]. Area fraction
+φ = Σπr²/(W·H). The calibration packings of the paper reach φ ≈ 1.2, above the
+densest disc packing (π/√12 ≈ 0.907): they necessarily overlap, and bonds are
+installed stress-free at the generated geometry.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from brittle.atomic import atomic_path, write_text
+from brittle.checks import InputError, choice, non_negative, positive, positive_int
+
+from .neighbours import as_discs, pairs_kernel, pairs_within
+
+DEFAULT_GAP_FRACTION = 0.05
+"""Default bond gap tolerance as a fraction of the mean radius (see ``Packing.default_gap``)."""
+
+
+def _jsonable(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
+
+
+@dataclass(eq=False)
+class Packing:
+    """Discs (x, y, r) in the box [0, width]×[0, height]; ``info`` says how they were made."""
+
+    x: np.ndarray
+    y: np.ndarray
+    r: np.ndarray
+    width: float
+    height: float
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.x, self.y, self.r = as_discs(self.x, self.y, self.r)
+        self.width = positive("width", self.width)
+        self.height = positive("height", self.height)
+
+    @property
+    def n(self) -> int:
+        return int(self.r.size)
+
+    @property
+    def area_fraction(self) -> float:
+        """φ = Σπr² / (W·H)."""
+        return float(np.pi * np.sum(self.r**2) / (self.width * self.height))
+
+    def radius_stats(self) -> dict:
+        """Minimum, maximum, mean and (population) standard deviation of the radii."""
+        r = self.r
+        return {"min": float(r.min()), "max": float(r.max()), "mean": float(r.mean()), "std": float(r.std())}
+
+    @property
+    def default_gap(self) -> float:
+        """Default bond gap tolerance: 0.05·r̄ (r̄: mean radius).
+
+        Large enough that pairs left touching by the relaxation (surface gaps of
+        order tol·r̄ either side of zero) and by floating-point rounding in
+        lattices count as neighbours; far smaller than the gap to any lattice's
+        second neighbours ((√2−1)·2r for square, (√3−1)·2r for hex), so a
+        lattice counts only its nearest neighbours.
+        """
+        return DEFAULT_GAP_FRACTION * float(self.r.mean())
+
+    def pairs(self, gap=None):
+        """Pairs (i, j) with surface gap d_ij − r_i − r_j ≤ gap (default: ``default_gap``)."""
+        return pairs_within(self.x, self.y, self.r, self.default_gap if gap is None else gap)
+
+    def coordination(self, gap=None) -> float:
+        """Mean number of neighbours per particle within the gap tolerance: 2·pairs/n."""
+        i, _ = self.pairs(gap)
+        return 2.0 * i.size / self.n
+
+    def overlap_stats(self) -> dict:
+        """Overlaps δ = −(d_ij − r_i − r_j) > 0 of overlapping pairs, relative to r̄.
+
+        Also the largest wall overlap max(r − distance to wall, 0) relative to r̄.
+        """
+        i, j = pairs_within(self.x, self.y, self.r, 0.0)
+        g = np.hypot(self.x[j] - self.x[i], self.y[j] - self.y[i]) - self.r[i] - self.r[j]
+        d = -g[g < 0.0]
+        rm = float(self.r.mean())
+        wall = np.max(
+            np.stack([self.r - self.x, self.x + self.r - self.width, self.r - self.y, self.y + self.r - self.height])
+        )
+        return {
+            "n_overlapping": int(d.size),
+            "mean": float(d.mean() / rm) if d.size else 0.0,
+            "max": float(d.max() / rm) if d.size else 0.0,
+            "wall_max": max(float(wall) / rm, 0.0),
+        }
+
+    def summary(self, gap=None) -> dict:
+        """n, box, φ, radius statistics, coordination at ``gap`` (default: ``default_gap``), overlaps."""
+        gap = self.default_gap if gap is None else float(gap)
+        return {
+            "n": self.n,
+            "width": self.width,
+            "height": self.height,
+            "area_fraction": self.area_fraction,
+            "radius": self.radius_stats(),
+            "gap": gap,
+            "coordination": self.coordination(gap),
+            "overlap": self.overlap_stats(),
+            "generator": self.info.get("generator"),
+        }
+
+    def save(self, path) -> Path:
+        """Write x, y, r, the box and ``info`` atomically to .npz or .csv.
+
+        CSV: comment lines ``# width=W height=H`` and ``# info=<JSON>``, then the
+        column header ``x,y,r`` and one line per particle (17 significant digits).
+        """
+        path = Path(path)
+        kind = choice("path suffix", path.suffix.lower(), (".npz", ".csv"))
+        info = json.dumps(self.info, default=_jsonable, sort_keys=True)
+        if kind == ".npz":
+            with atomic_path(path) as tmp, open(tmp, "wb") as f:
+                np.savez(f, x=self.x, y=self.y, r=self.r, width=self.width, height=self.height, info=info)
+            return path
+        rows = np.column_stack([self.x, self.y, self.r])
+        body = "\n".join(",".join(f"{v:.17g}" for v in row) for row in rows.tolist())
+        head = f"# brittle packing\n# width={self.width!r} height={self.height!r}\n# info={info}\nx,y,r\n"
+        return write_text(path, head + body + "\n")
+
+    @classmethod
+    def load(cls, path) -> "Packing":
+        """Read a packing written by ``save`` (.npz or .csv); malformed CSV lines are refused by number."""
+        path = Path(path)
+        kind = choice("path suffix", path.suffix.lower(), (".npz", ".csv"))
+        if kind == ".npz":
+            with np.load(path, allow_pickle=False) as z:
+                missing = {"x", "y", "r", "width", "height"} - set(z.files)
+                if missing:
+                    raise InputError(f"{path}: arrays {sorted(missing)} missing; required x, y, r, width, height")
+                info = json.loads(str(z["info"])) if "info" in z.files else {}
+                return cls(z["x"], z["y"], z["r"], float(z["width"]), float(z["height"]), info)
+        return cls(*_read_csv(path))
+
+
+def _read_csv(path: Path):
+    """Parse the CSV layout of ``Packing.save``; every refusal names the file and line."""
+    width = height = None
+    info = {}
+    header = False
+    rows = []
+    for lineno, line in enumerate(path.read_text().splitlines(), start=1):
+        s = line.strip()
+        if not s:
+            continue
+        if s.startswith("#"):
+            body = s[1:].strip()
+            if body.startswith("info="):
+                try:
+                    info = json.loads(body[5:])
+                except json.JSONDecodeError as e:
+                    raise InputError(f"{path}: line {lineno}: info is not valid JSON ({e.msg})") from None
+            elif body.startswith("width="):
+                try:
+                    kv = dict(item.split("=", 1) for item in body.split())
+                    width, height = float(kv["width"]), float(kv["height"])
+                except (ValueError, KeyError):
+                    raise InputError(
+                        f"{path}: line {lineno}: {s!r} must read '# width=<number> height=<number>'"
+                    ) from None
+            continue
+        if not header:
+            if [c.strip() for c in s.split(",")] != ["x", "y", "r"]:
+                raise InputError(f"{path}: line {lineno}: {s!r} must be the column header 'x,y,r'")
+            header = True
+            continue
+        cells = s.split(",")
+        try:
+            if len(cells) != 3:
+                raise ValueError
+            row = [float(c) for c in cells]
+        except ValueError:
+            raise InputError(f"{path}: line {lineno}: {s!r} must be three numbers x,y,r") from None
+        if not all(math.isfinite(v) for v in row) or row[2] <= 0.0:
+            raise InputError(f"{path}: line {lineno}: {s!r} needs finite x, y and a radius r > 0")
+        rows.append(row)
+    if width is None:
+        raise InputError(f"{path}: no '# width=<number> height=<number>' line; the box size is required")
+    if not header:
+        raise InputError(f"{path}: no column header 'x,y,r'")
+    a = np.array(rows, dtype=np.float64).reshape(-1, 3)
+    if a.shape[0] == 0:
+        raise InputError(f"{path}: no particles after the header")
+    return a[:, 0], a[:, 1], a[:, 2], width, height, info
+
+
+def radius_for_area_fraction(n, width, height, fraction=1.0) -> float:
+    """Radius r of n equal discs with n·πr² = fraction·W·H."""
+    n = positive_int("n", n)
+    return math.sqrt(positive("fraction", fraction) * positive("width", width) * positive("height", height) / (n * math.pi))
+
+
+def sample_radii(n, mean=None, std=0.0, *, values=None, rmin=None, rmax=None, seed=0) -> np.ndarray:
+    """n radii from exactly one of three descriptions.
+
+    - ``mean`` (and ``std``): uniform on [mean − √3·std, mean + √3·std] (that
+      uniform law has standard deviation std); std = 0 gives equal radii.
+      The lower end must be > 0, i.e. std < mean/√3.
+    - ``values``: the n given radii.
+    - ``rmin``, ``rmax``: uniform on [rmin, rmax].
+    """
+    n = positive_int("n", n)
+    modes = [mean is not None, values is not None, rmin is not None or rmax is not None]
+    if sum(modes) != 1:
+        raise InputError(
+            f"radii: give exactly one of mean (with std), values, or rmin and rmax "
+            f"(got mean={mean!r}, values={'given' if values is not None else None}, rmin={rmin!r}, rmax={rmax!r})"
+        )
+    rng = np.random.default_rng(seed)
+    if values is not None:
+        v = np.asarray(values, dtype=np.float64).ravel()
+        if v.size != n:
+            raise InputError(f"values has {v.size} radii; n={n} are required")
+        bad = np.flatnonzero(~(np.isfinite(v) & (v > 0.0)))
+        if bad.size:
+            raise InputError(f"values[{bad[0]}]={float(v[bad[0]])!r} must be a finite radius > 0")
+        return v.copy()
+    if mean is not None:
+        mean = positive("mean", mean)
+        std = non_negative("std", std)
+        half = math.sqrt(3.0) * std
+        if mean - half <= 0.0:
+            raise InputError(
+                f"std={std!r} is too large for mean={mean!r}: the uniform law [mean − √3·std, mean + √3·std] "
+                f"needs std < mean/√3 = {mean / math.sqrt(3.0):g}"
+            )
+        lo, hi = mean - half, mean + half
+    else:
+        if rmin is None or rmax is None:
+            raise InputError(f"rmin={rmin!r}, rmax={rmax!r}: both are required for a uniform range")
+        lo, hi = positive("rmin", rmin), positive("rmax", rmax)
+        if hi < lo:
+            raise InputError(f"rmax={rmax!r} must be >= rmin={rmin!r}")
+    if hi == lo:
+        return np.full(n, lo)
+    return rng.uniform(lo, hi, n)
+
+
+# FIRE (Bitzek et al. 2006) constants; unit mass, unit contact stiffness.
+_DT0, _DTMAX, _NMIN, _FINC, _FDEC, _ALPHA0, _FALPHA = 0.05, 0.5, 5, 1.1, 0.5, 0.1, 0.99
+
+
+@njit(cache=True, error_model="numpy")
+def _forces(x, y, r, pi, pj, width, height, hard, fx, fy):
+    """Overlap forces f = −∂U/∂x; returns (max |f_i|, U).
+
+    U = ½Σ_pairs max(0, r_i + r_j − d_ij)² (+ ½Σ_walls max(0, r − distance to
+    wall)² when the walls are soft): a linear repulsion f = δ·n per overlap δ.
+    On a hard wall the component of f into the wall is its reaction and is dropped.
+    """
+    n = x.size
+    fx[:] = 0.0
+    fy[:] = 0.0
+    u = 0.0
+    for k in range(pi.size):
+        i, j = pi[k], pj[k]
+        dx = x[j] - x[i]
+        dy = y[j] - y[i]
+        s = r[i] + r[j]
+        d2 = dx * dx + dy * dy
+        if d2 >= s * s:
+            continue
+        d = math.sqrt(d2)
+        if d > 0.0:
+            c = (s - d) / d
+            gx, gy = c * dx, c * dy
+        else:  # coincident centres: separate along x
+            gx, gy = s, 0.0
+        u += 0.5 * (s - d) ** 2
+        fx[i] -= gx
+        fy[i] -= gy
+        fx[j] += gx
+        fy[j] += gy
+    fmax2 = 0.0
+    for i in range(n):
+        if hard:
+            if (x[i] <= r[i] and fx[i] < 0.0) or (x[i] >= width - r[i] and fx[i] > 0.0):
+                fx[i] = 0.0
+            if (y[i] <= r[i] and fy[i] < 0.0) or (y[i] >= height - r[i] and fy[i] > 0.0):
+                fy[i] = 0.0
+        else:
+            wx = max(r[i] - x[i], 0.0) - max(x[i] + r[i] - width, 0.0)
+            wy = max(r[i] - y[i], 0.0) - max(y[i] + r[i] - height, 0.0)
+            u += 0.5 * (wx * wx + wy * wy)
+            fx[i] += wx
+            fy[i] += wy
+        fmax2 = max(fmax2, fx[i] * fx[i] + fy[i] * fy[i])
+    return math.sqrt(fmax2), u
+
+
+@njit(cache=True, error_model="numpy")
+def relax_kernel(x, y, r, width, height, hard, iterations, tol, skin):
+    """Minimise the overlap energy U in place by FIRE; returns (iterations, max |f|/r̄, U/r̄²).
+
+    Unit masses, semi-implicit Euler steps, Bitzek et al.'s velocity mixing
+    v ← (1−α)v + α|v|f/|f| while the power f·v > 0, else v = 0 and Δt halved.
+    Stops when max_i |f_i| ≤ tol·r̄ (every particle balanced to tol of a mean
+    radius; a packing that can be overlap-free then has overlaps ≲ tol·r̄) or
+    after ``iterations``. A step moves no particle more than 0.1·r̄. Centres are
+    kept in [r, W − r]×[r, H − r] (hard walls) or [0, W]×[0, H] (soft walls).
+    Contact candidates: a Verlet list of pairs with gap ≤ skin·r̄, rebuilt when
+    a particle has moved skin·r̄/2 since the last build.
+    """
+    n = x.size
+    rm = r.mean()
+    vx = np.zeros(n)
+    vy = np.zeros(n)
+    fx = np.zeros(n)
+    fy = np.zeros(n)
+    pi, pj = pairs_kernel(x, y, r, skin * rm)
+    xb, yb = x.copy(), y.copy()
+    dt, alpha, npos = _DT0, _ALPHA0, 0
+    step_max = 0.1 * rm
+    fmax, u = _forces(x, y, r, pi, pj, width, height, hard, fx, fy)
+    it = 0
+    while it < iterations and fmax > tol * rm:
+        p = vn = fn = 0.0
+        for i in range(n):
+            p += fx[i] * vx[i] + fy[i] * vy[i]
+            vn += vx[i] * vx[i] + vy[i] * vy[i]
+            fn += fx[i] * fx[i] + fy[i] * fy[i]
+        if p > 0.0:
+            keep, c = 1.0 - alpha, alpha * math.sqrt(vn / fn)
+            npos += 1
+            if npos > _NMIN:
+                dt = min(dt * _FINC, _DTMAX)
+                alpha *= _FALPHA
+        else:
+            keep, c = 0.0, 0.0
+            dt *= _FDEC
+            alpha = _ALPHA0
+            npos = 0
+        moved2 = 0.0
+        for i in range(n):
+            vx[i] = keep * vx[i] + c * fx[i] + dt * fx[i]
+            vy[i] = keep * vy[i] + c * fy[i] + dt * fy[i]
+            sx, sy = dt * vx[i], dt * vy[i]
+            s2 = sx * sx + sy * sy
+            if s2 > step_max * step_max:
+                q = step_max / math.sqrt(s2)
+                sx *= q
+                sy *= q
+            lo = r[i] if hard else 0.0
+            xi, yi = x[i] + sx, y[i] + sy
+            if xi < lo or xi > width - lo:
+                xi = min(max(xi, lo), width - lo)
+                vx[i] = 0.0
+            if yi < lo or yi > height - lo:
+                yi = min(max(yi, lo), height - lo)
+                vy[i] = 0.0
+            x[i], y[i] = xi, yi
+            moved2 = max(moved2, (xi - xb[i]) ** 2 + (yi - yb[i]) ** 2)
+        if moved2 > (0.5 * skin * rm) ** 2:
+            pi, pj = pairs_kernel(x, y, r, skin * rm)
+            xb[:] = x
+            yb[:] = y
+        fmax, u = _forces(x, y, r, pi, pj, width, height, hard, fx, fy)
+        it += 1
+    return it, fmax / rm, u / rm**2
+
+METHODS = ("uniform", "grid-jitter")
+WALLS = ("hard", "soft")
+
+
+def random_packing(
+    n,
+    width,
+    height,
+    *,
+    radius=None,
+    std=0.0,
+    radii=None,
+    rmin=None,
+    rmax=None,
+    seed=0,
+    method="uniform",
+    walls="hard",
+    iterations=20000,
+    tol=1e-4,
+    skin=1.0,
+) -> Packing:
+    """Random packing of n discs in [0, W]×[0, H], relaxed by overlap removal.
+
+    Radii: ``radius`` (mean) with ``std`` (uniform law, see ``sample_radii``),
+    or explicit ``radii``, or uniform on [``rmin``, ``rmax``].
+    Initial centres (``method``): 'uniform' — independent, uniform on
+    [r, W − r]×[r, H − r]; 'grid-jitter' — one centre per cell of a near-square
+    grid of ≥ n cells (cells drawn at random when the grid has more), uniform
+    within the cell, mapped onto the same range.
+    Relaxation: FIRE minimisation of the overlap energy
+    U = ½Σ_pairs max(0, r_i + r_j − d_ij)² (soft linear repulsion) against the
+    walls: 'hard' walls keep every disc inside the box (centres clamped to
+    [r, W − r]); 'soft' walls add ½Σ max(0, r − distance to wall)² to U and keep
+    the centres inside. Above the jamming density (φ ≳ 0.84) the overlap cannot
+    vanish; the minimum spreads it as evenly as the local minimum allows.
+    Converged when every particle's net overlap force is ≤ tol·r̄, else stopped
+    after ``iterations``; ``info`` records iterations, convergence, the largest
+    residual force max|f|/r̄, the energy U/(n·r̄²) and the residual overlap
+    (mean, max, relative to r̄). Same seed, same packing.
+    """
+    n = positive_int("n", n)
+    width = positive("width", width)
+    height = positive("height", height)
+    method = choice("method", method, METHODS)
+    walls = choice("walls", walls, WALLS)
+    iterations = positive_int("iterations", iterations, minimum=0)
+    tol = positive("tol", tol)
+    skin = positive("skin", skin)
+    given = [radius is not None, radii is not None, rmin is not None or rmax is not None]
+    if sum(given) != 1 or (std and radius is None):
+        raise InputError(
+            f"radius={radius!r}, std={std!r}, radii={'given' if radii is not None else None}, rmin={rmin!r}, "
+            f"rmax={rmax!r}: give exactly one of radius (with std), radii, or rmin and rmax"
+        )
+    rng = np.random.default_rng(seed)
+    r = sample_radii(n, radius, std, values=radii, rmin=rmin, rmax=rmax, seed=rng)
+    if r.max() > 0.5 * min(width, height):
+        raise InputError(
+            f"largest radius {r.max():g} does not fit the box {width:g}×{height:g}: radii must be <= {0.5 * min(width, height):g}"
+        )
+    if method == "uniform":
+        u, v = rng.random(n), rng.random(n)
+    else:
+        nc = max(1, round(math.sqrt(n * width / height)))
+        nr = -(-n // nc)
+        cells = rng.permutation(nc * nr)[:n]
+        u = (cells % nc + rng.random(n)) / nc
+        v = (cells // nc + rng.random(n)) / nr
+    x = r + (width - 2.0 * r) * u
+    y = r + (height - 2.0 * r) * v
+    o = np.lexsort((x, np.floor(y / (2.0 * r.max()))))  # strip order: neighbours close in memory
+    x, y, r = x[o], y[o], r[o]
+    used, fmax, energy = relax_kernel(x, y, r, width, height, walls == "hard", iterations, tol, skin)
+    p = Packing(x, y, r, width, height)
+    ov = p.overlap_stats()
+    p.info = {
+        "generator": "random_packing",
+        "method": method,
+        "walls": walls,
+        "seed": int(seed) if isinstance(seed, (int, np.integer)) else None,
+        "parameters": {
+            "n": n, "width": width, "height": height, "radius": radius, "std": std,
+            "radii": "given" if radii is not None else None, "rmin": rmin, "rmax": rmax,
+            "iterations": iterations, "tol": tol, "skin": skin,
+        },
+        "iterations": int(used),
+        "converged": bool(fmax <= tol),
+        "max_force": float(fmax),
+        "energy": float(energy) / n,
+        "overlap_mean": ov["mean"],
+        "overlap_max": ov["max"],
+        "wall_overlap_max": ov["wall_max"],
+    }
+    return p
+
+
+def _lattice(n, width, height, radius, shift, pitch, name) -> Packing:
+    """Lattice of nc columns × nr rows at spacing a (rows pitch·a apart, odd rows shifted by shift·a).
+
+    Candidates: for each nc the largest a that fits the width with as many rows as
+    fit the height, and vice versa; every candidate leaves less than one spacing
+    unused in its loose direction. The count nc·nr closest to n wins (ties: the
+    larger a); the lattice is centred in the box. Margins: r (default r = a/2).
+    """
+    n = positive_int("n", n)
+    width = positive("width", width)
+    height = positive("height", height)
+    if radius is not None:
+        radius = positive("radius", radius)
+        if 2.0 * radius > min(width, height):
+            raise InputError(f"radius={radius!r} does not fit the box {width:g}×{height:g}: it must be <= {0.5 * min(width, height):g}")
+    kmax = int(3.0 * math.sqrt(n * max(width, height) / min(width, height))) + 3
+    k = np.arange(1, kmax + 1, dtype=np.float64)
+    big = 4.0 * max(width, height)  # spacing of a single column/row: unconstrained
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if radius is None:  # r = a/2: extent (k − 1 + shift)·a + a
+            a_w = width / (k + shift)
+            a_h = height / ((k - 1.0) * pitch + 1.0)
+            fit_r = lambda a: np.floor((height - a) / (pitch * a) + 1e-9) + 1.0  # noqa: E731
+            fit_c = lambda a: np.floor((width - a) / a - shift + 1e-9) + 1.0  # noqa: E731
+        else:
+            den = k - 1.0 + shift
+            a_w = np.where(den > 0, (width - 2 * radius) / np.where(den > 0, den, 1.0), big)
+            a_h = np.where(k > 1, (height - 2 * radius) / ((k - 1.0) * pitch), big)
+            fit_r = lambda a: np.floor((height - 2 * radius) / (pitch * a) + 1e-9) + 1.0  # noqa: E731
+            fit_c = lambda a: np.floor((width - 2 * radius) / a - shift + 1e-9) + 1.0  # noqa: E731
+        a_w, a_h = np.minimum(a_w, big), np.minimum(a_h, big)
+        nc = np.concatenate([k, fit_c(a_h)])
+        nr = np.concatenate([fit_r(a_w), k])
+        a = np.concatenate([a_w, a_h])
+    ok = (nc >= 1) & (nr >= 1) & (a > 0)
+    nc, nr, a = nc[ok], nr[ok], a[ok]
+    best = np.lexsort((-a, np.abs(nc * nr - n)))[0]
+    nc, nr, a = int(nc[best]), int(nr[best]), float(a[best])
+    r = a / 2.0 if radius is None else radius
+    i, j = np.meshgrid(np.arange(nc), np.arange(nr))
+    i, j = i.ravel(), j.ravel()
+    x0 = 0.5 * (width - (nc - 1 + (shift if nr > 1 else 0.0)) * a)
+    y0 = 0.5 * (height - (nr - 1) * pitch * a)
+    x = x0 + (i + shift * (j % 2)) * a
+    y = y0 + j * pitch * a
+    p = Packing(x, y, np.full(x.size, r), width, height)
+    p.info = {
+        "generator": name,
+        "parameters": {"n": n, "width": width, "height": height, "radius": radius},
+        "n": p.n,
+        "columns": nc,
+        "rows": nr,
+        "spacing": a,
+        "row_pitch": pitch * a,
+        "radius": r,
+        "overlap_max": p.overlap_stats()["max"],
+    }
+    return p
+
+
+def hex_lattice(n, width, height, *, radius=None) -> Packing:
+    """Hexagonal (triangular) lattice of ≈ n discs filling the box, spacing a in every direction.
+
+    Rows √3/2·a apart, odd rows shifted by a/2. Radius a/2 (touching) unless
+    given; a larger radius makes the six nearest neighbours overlap by 2r − a.
+    ``info``: actual count, columns, rows, spacing.
+    """
+    return _lattice(n, width, height, radius, 0.5, math.sqrt(3.0) / 2.0, "hex_lattice")
+
+
+def square_lattice(n, width, height, *, radius=None) -> Packing:
+    """Square lattice of ≈ n discs filling the box, spacing a; radius a/2 unless given (4 nearest neighbours)."""
+    return _lattice(n, width, height, radius, 0.0, 1.0, "square_lattice")
