@@ -204,7 +204,8 @@ def _read_csv(path: Path):
 def radius_for_area_fraction(n, width, height, fraction=1.0) -> float:
     """Radius r of n equal discs with n·πr² = fraction·W·H."""
     n = positive_int("n", n)
-    return math.sqrt(positive("fraction", fraction) * positive("width", width) * positive("height", height) / (n * math.pi))
+    area = positive("width", width) * positive("height", height)
+    return math.sqrt(positive("fraction", fraction) * area / (n * math.pi))
 
 
 def sample_radii(n, mean=None, std=0.0, *, values=None, rmin=None, rmax=None, seed=0) -> np.ndarray:
@@ -433,7 +434,8 @@ def random_packing(
     r = sample_radii(n, radius, std, values=radii, rmin=rmin, rmax=rmax, seed=rng)
     if r.max() > 0.5 * min(width, height):
         raise InputError(
-            f"largest radius {r.max():g} does not fit the box {width:g}×{height:g}: radii must be <= {0.5 * min(width, height):g}"
+            f"largest radius {r.max():g} does not fit the box {width:g}×{height:g}: "
+            f"radii must be <= {0.5 * min(width, height):g}"
         )
     if method == "uniform":
         u, v = rng.random(n), rng.random(n)
@@ -485,7 +487,9 @@ def _lattice(n, width, height, radius, shift, pitch, name) -> Packing:
     if radius is not None:
         radius = positive("radius", radius)
         if 2.0 * radius > min(width, height):
-            raise InputError(f"radius={radius!r} does not fit the box {width:g}×{height:g}: it must be <= {0.5 * min(width, height):g}")
+            raise InputError(
+                f"radius={radius!r} does not fit the box {width:g}×{height:g}: it must be <= {0.5 * min(width, height):g}"
+            )
     kmax = int(3.0 * math.sqrt(n * max(width, height) / min(width, height))) + 3
     k = np.arange(1, kmax + 1, dtype=np.float64)
     big = 4.0 * max(width, height)  # spacing of a single column/row: unconstrained
