@@ -46,7 +46,11 @@ def in_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=F
 
 
 def positive_int(name: str, value, minimum: int = 1) -> int:
-    if isinstance(value, bool) or int(value) != value:
+    try:
+        ok = not isinstance(value, bool) and int(value) == value
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
         raise InputError(f"{name}={value!r} must be an integer >= {minimum}")
     v = int(value)
     if v < minimum:

@@ -35,7 +35,7 @@ def fe_internal(indptr, indices, data, pq, pq0, pf):
 
 @njit(**FAST)
 def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
-                    drift_limit, B, C, mu, EV, ledger, diag, r,
+                    drift_limit, B, C, FR, mu, EV, ledger, diag, r,
                     PP, PBC, pq0, pfext0, K, dynamic, pledger, pdiag, I, mu_i, iout):
     """Up to nsteps coupled steps; returns (steps done, status) like dem's advance.
     PP, PBC: platen nodes and their supports/loads (dem layout); I: interface arrays
@@ -49,7 +49,7 @@ def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping,
     indptr, indices, data = K
     for s in range(nsteps):
         step = step0 + s
-        k0 = kr.pair_step(step, dt, P, B, C, mu, EV, ledger, diag)
+        k0 = kr.pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag)
         pf[:, :] = 0.0
         interface_forces(q, v, f, r, pq, pq0, pv, pf, face_start, face_sign, fX0, fowner,
                          cp, cf, g0, us, kn, ks, kinds, mu_i, dt, iout)
@@ -60,7 +60,7 @@ def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping,
                 pfext[bk[e], bp[e]] = ramp * pfext0[bk[e], bp[e]]
             kr.integrate(pq, pv, pf, pfr, pm, PBC[0], bk, bp, PBC[3], PBC[4], pfext, PBC[6], PBC[7],
                          0.0, 0.0, ramp, dt, local_damping, viscous_damping, pledger, pdiag)
-        kr.update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, EV, ledger, diag)
+        kr.update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag)
         status = kr.step_status(ledger, diag, drift_limit)
         if status == kr.OK:
             status = kr.step_status(pledger, pdiag, 1e300)

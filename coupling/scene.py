@@ -293,7 +293,7 @@ class CoupledRun:
         chunk = nsteps if pl.dynamic else self.scene.quasi_static_every
         while nsteps > 0:
             n = min(chunk, nsteps)
-            P, BC, B, C, EV = sim.kernel_args()
+            P, BC, B, C, FR, EV = sim.kernel_args()
             boundary = pl.fixed | (pl.fext0 != 0.0)
             bk, bp = (a.astype(np.int64) for a in np.nonzero(boundary))
             PP = (pl.q, pl.v, pl.f, pl.fr, pl.m)
@@ -303,7 +303,7 @@ class CoupledRun:
                  it["kn"], it["ks"], it["kind"])
             done, status = coupled_advance(
                 n, sim.step_count, self.dt, self.ramp_steps, P, BC, sim.gravity[0], sim.gravity[1],
-                sim.local_damping, sim.viscous_damping, sim.drift_limit, B, C, sim.material.mu, EV,
+                sim.local_damping, sim.viscous_damping, sim.drift_limit, B, C, FR, sim.material.mu, EV,
                 sim.ledger, sim.diag, sim.r, PP, PBC, pl.q0, pl.fext0, pl.K_arrays, pl.dynamic,
                 pl.ledger, pl.diag, I, self.mu_i, self.iout)
             sim.step_count += done

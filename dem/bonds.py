@@ -28,7 +28,8 @@ class Bonds:
     ratio_i: r_i/(r_i + r_j); area: A_c [m^2]; length: L = r_i + r_j [m];
     kn, ks: normal and shear stiffness [N/m]; us: accumulated shear displacement [m];
     state: INTACT, BROKEN_TENSILE or BROKEN_SHEAR; sigma_t, cohesion [Pa], tan_phi:
-    per-bond strength (Mohr-Coulomb with tension cut-off).
+    per-bond strength (Mohr-Coulomb with tension cut-off); gf: fracture energy G_f
+    [J/m^2]; w: crack opening of a softening bond [m].
     """
 
     i: np.ndarray
@@ -44,10 +45,12 @@ class Bonds:
     sigma_t: np.ndarray = field(default=None)
     cohesion: np.ndarray = field(default=None)
     tan_phi: np.ndarray = field(default=None)
+    gf: np.ndarray = field(default=None)
+    w: np.ndarray = field(default=None)
 
     def __post_init__(self):
         m = len(self.i)
-        for name in ("kn", "ks", "us"):
+        for name in ("kn", "ks", "us", "gf", "w"):
             if getattr(self, name) is None:
                 setattr(self, name, np.zeros(m))
         if self.state is None:
@@ -71,10 +74,12 @@ class Bonds:
         return 2.0 * np.count_nonzero(self.intact) / n_particles
 
     def set_strength(self, material: Material) -> None:
-        """Give every bond the material's tensile strength, cohesion and friction angle."""
+        """Give every bond the material's tensile strength, cohesion, friction angle and
+        fracture energy."""
         self.sigma_t[:] = material.tensile_strength
         self.cohesion[:] = material.cohesion
         self.tan_phi[:] = material.tan_phi
+        self.gf[:] = material.fracture_energy
 
     def scale_stiffness(self, factor) -> None:
         """Multiply kn and ks by a global (scalar) or per-bond (array) calibration factor."""

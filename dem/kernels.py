@@ -16,18 +16,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-# ledger slots
-W_EXT, U_BOND, U_CONTACT, KINETIC, D_DAMP, D_FRIC, D_FRAC, BANK = range(8)
-LEDGER_SIZE = 8
-# diagnostics slots (recomputed every step)
-SUM_UNBALANCED, N_FREE, SUM_PAIR_FORCE, N_PAIRS, MAX_DRIFT = range(5)
-DIAG_SIZE = 5
-# status codes of advance()
-OK, REBUILD, NOT_FINITE = 0, 1, 2
-
-# IEEE-safe fast-math subset (no 'nnan'/'ninf': strengths may be inf, NaN must propagate
-# to the watchdog); numpy error model: no zero-division checks in the hot loops
-FAST = dict(cache=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"}, error_model="numpy")
+from dem.fracture import correct_breaks, drain_bank, release_consistency, softening_update
+from dem.layout import (BANK, D_DAMP, D_FRAC, D_FRIC, DIAG_SIZE, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED,  # noqa: F401
+                        EV_STORED, EV_X, EV_Y, FAST, KINETIC, LEDGER_SIZE, MAX_DRIFT, N_FREE, N_PAIRS,
+                        NOT_FINITE, OK, REBUILD, SOFTENING, SUM_PAIR_FORCE, SUM_UNBALANCED, U_BOND,
+                        U_CONTACT, W_EXT)
 
 
 @njit(inline="always", **FAST)
@@ -83,11 +76,13 @@ def _frictional(dn, us, kn, ks, mu):
 
 @njit(**FAST)
 def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
-                sigma_t, cohesion, tan_phi, mu, dt, step, ev_int, ev_flt, ev_count,
+                sigma_t, cohesion, tan_phi, w, gf, model, mu, dt, step, ev_int, ev_flt, ev_count,
                 ledger, diag):
     """Add bond forces to f; break bonds that reach their strength; broken bonds act
     as frictional contacts with zero-force distance L0. Every break is recorded:
     ev_int[k] = (bond, step, mode), ev_flt[k] = (stored energy, x_mid, y_mid).
+    Model SOFTENING: tension softens linearly to the opening w_f = 2 G_f/sigma_t
+    (dem.fracture.softening_update), the bond separates at w_f; shear stays brittle.
     A bond that breaks at x_n is released at x_n: f holds the force after the release,
     fr the force released (bond force minus the contact force that replaces it), so the
     boundary work can integrate the force before the release up to x_n and after it on."""
@@ -101,33 +96,45 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
         dn = d - L0[b]
         s = us[b] + _shear_rate(v, i, j, nx, ny, li, lj) * dt
         if state[b] == 0:
-            fn = kn[b] * dn
             fs = ks[b] * s
             a = area[b]
             mode = 0
-            if fn >= sigma_t[b] * a:
-                mode = 1
-            elif abs(fs) >= cohesion[b] * a - fn * tan_phi[b]:
+            if model == SOFTENING and gf[b] > 0.0:
+                fn, w[b], dissipated, separated = softening_update(dn, w[b], kn[b], a, sigma_t[b], gf[b])
+                ledger[D_FRAC] += dissipated
+                if separated:
+                    mode = 1
+            else:
+                fn = kn[b] * dn
+                if fn >= sigma_t[b] * a:
+                    mode = 1
+            if mode == 0 and abs(fs) >= cohesion[b] * a - fn * tan_phi[b]:
                 mode = 2
+            e_stored = 0.5 * (fn * fn / kn[b] + fs * s)
             if mode == 0:
                 us[b] = s
-                u_bond += 0.5 * (fn * dn + fs * s)
+                u_bond += e_stored
                 fsum += _apply(f, i, j, fn, fs, nx, ny, li, lj)
                 continue
-            e_stored = 0.5 * (fn * dn + fs * s)
             state[b] = mode
             k = ev_count[0]
             ev_int[k, 0] = b
             ev_int[k, 1] = step
             ev_int[k, 2] = mode
-            ev_flt[k, 0] = e_stored
-            ev_flt[k, 1] = 0.5 * (q[0, i] + q[0, j])
-            ev_flt[k, 2] = 0.5 * (q[1, i] + q[1, j])
+            ev_flt[k, EV_STORED] = e_stored
+            ev_flt[k, EV_X] = 0.5 * (q[0, i] + q[0, j])
+            ev_flt[k, EV_Y] = 0.5 * (q[1, i] + q[1, j])
             ev_count[0] = k + 1
-            _apply(fr, i, j, fn, fs, nx, ny, li, lj)
+            fn_b = fn
+            fs_b = fs
             fn, fs, s, e_c, lost = _frictional(dn, s, kn[b], ks[b], mu)
-            _apply(fr, i, j, -fn, -fs, nx, ny, li, lj)
-            ledger[D_FRAC] += e_stored - e_c  # all the contact does not retain
+            _apply(fr, i, j, fn_b - fn, fs_b - fs, nx, ny, li, lj)
+            ev_flt[k, EV_RELEASED] = e_stored - e_c  # all the contact does not retain
+            ev_flt[k, EV_FX] = (fn_b - fn) * nx - (fs_b - fs) * ny
+            ev_flt[k, EV_FY] = (fn_b - fn) * ny + (fs_b - fs) * nx
+            ev_flt[k, EV_MI] = li * (fs_b - fs)
+            ev_flt[k, EV_MJ] = lj * (fs_b - fs)
+            ledger[D_FRAC] += e_stored - e_c
         else:
             fn, fs, s, e_c, lost = _frictional(dn, s, kn[b], ks[b], mu)
             ledger[D_FRIC] += lost
@@ -253,28 +260,36 @@ def ramp_factor(step, ramp_steps):
 
 
 @njit(**FAST)
-def pair_step(step, dt, P, B, C, mu, EV, ledger, diag):
+def pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag):
     """Zero the forces and add those of bonds and contacts. P = (q, v, f, fr, m);
-    B, C: bond and contact arrays (dem.simulation); EV = (ev_int, ev_flt, ev_count).
-    Returns the number of break events before this step."""
+    B, C: bond and contact arrays (dem.simulation); FR = (bond model, correction on,
+    bond adjacency pointers and bond ids, owed energy per bond, drain fraction);
+    EV = (ev_int, ev_flt, ev_count). Returns the number of break events before this step."""
     q, v, f, fr, m = P
-    bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi = B
+    bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi, w, gf = B
     ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us = C
     ev_int, ev_flt, ev_count = EV
     f[:, :] = 0.0
     k0 = ev_count[0]
     bond_forces(q, v, f, fr, bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi,
-                mu, dt, step, ev_int, ev_flt, ev_count, ledger, diag)
+                w, gf, FR[0], mu, dt, step, ev_int, ev_flt, ev_count, ledger, diag)
     contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, ledger, diag)
     return k0
 
 
 @njit(**FAST)
-def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, EV, ledger, diag):
-    """Integrate the DOFs (BC = (boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev))
-    and clear the released forces of the bonds broken in this step."""
+def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag):
+    """Fracture-energy correction of this step's breaks and draining of the bank (when
+    on), then integrate the DOFs (BC = (boundary, bk, bp, fixed, vpres, fext, fb_prev,
+    dx_prev)) and clear the released forces of the bonds broken in this step."""
     q, v, f, fr, m = P
     boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
+    release_consistency(k0, EV[0], EV[1], EV[2], v, fixed, dt, B[0], B[1], ledger)
+    if FR[1]:
+        model, on, adj_ptr, adj_bond, owed, drain = FR
+        correct_breaks(k0, EV[0], EV[1], EV[2], v, f, fext, m, fixed, gx, gy, dt, B[0], B[1], B[4], B[8],
+                       B[13], adj_ptr, adj_bond, owed, drain, ledger)
+        drain_bank(v, f, fext, m, fixed, gx, gy, dt, B[0], B[1], B[8], adj_ptr, adj_bond, owed, drain, ledger)
     integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
               gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag)
     bi = B[0]
@@ -297,15 +312,15 @@ def step_status(ledger, diag, drift_limit):
 
 @njit(**FAST)
 def advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
-            drift_limit, B, C, mu, EV, ledger, diag):
+            drift_limit, B, C, FR, mu, EV, ledger, diag):
     """Run up to nsteps explicit steps. Returns (steps done, status): status REBUILD when
     the drift bound diag[MAX_DRIFT] exceeds drift_limit (the contact list may be stale),
     NOT_FINITE when the kinetic energy is no longer finite."""
     for s in range(nsteps):
         step = step0 + s
-        k0 = pair_step(step, dt, P, B, C, mu, EV, ledger, diag)
+        k0 = pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag)
         update_step(k0, ramp_factor(step, ramp_steps), dt, P, BC, gx, gy, local_damping,
-                    viscous_damping, B, EV, ledger, diag)
+                    viscous_damping, B, FR, EV, ledger, diag)
         status = step_status(ledger, diag, drift_limit)
         if status != OK:
             return s + 1, status

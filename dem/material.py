@@ -14,7 +14,8 @@ class Material:
     E, nu: Young's modulus [Pa] and Poisson's ratio of the continuum to represent;
     rho: density [kg/m^3]; thickness t [m]; tensile_strength sigma_t and cohesion c
     [Pa], friction_angle phi [deg] (Mohr-Coulomb bond strength, tau = c + sigma_n tan phi);
-    contact_friction mu of unbonded contacts (default tan phi).
+    contact_friction mu of unbonded contacts (default tan phi); fracture_energy G_f
+    [J/m^2] that a break should dissipate per bond area (0: none prescribed).
     Strengths of inf mean unbreakable bonds.
     """
 
@@ -26,6 +27,7 @@ class Material:
     cohesion: float = math.inf
     friction_angle: float = 30.0
     contact_friction: float | None = None
+    fracture_energy: float = 0.0
 
     def __post_init__(self):
         checks.positive("E", self.E)
@@ -37,6 +39,7 @@ class Material:
             if not (v > 0):
                 raise checks.InputError(f"{name}={v!r} must be > 0 (inf: unbreakable)")
         checks.in_range("friction_angle", self.friction_angle, 0.0, 90.0, hi_open=True)
+        checks.non_negative("fracture_energy", self.fracture_energy)
         if self.contact_friction is not None:
             checks.non_negative("contact_friction", self.contact_friction)
 
@@ -48,6 +51,7 @@ class Material:
     @property
     def mu(self) -> float:
         """Coulomb friction coefficient of unbonded contacts (tan phi unless given)."""
+        checks.non_negative("fracture_energy", self.fracture_energy)
         if self.contact_friction is not None:
             return float(self.contact_friction)
         return math.tan(math.radians(self.friction_angle))

@@ -15,12 +15,14 @@ from brittle import checks
 from dem import kernels as kr
 from dem import static
 from dem.bonds import Bonds
+from dem.layout import BRITTLE, EV_FLT_SIZE, EV_RELEASED, EV_STORED, EV_X, EV_Y, SOFTENING
 from dem.material import Material
 from dem.neighbours import pairs_within
 
 LEDGER_KEYS = ("boundary_work", "bond_energy", "contact_energy", "kinetic_energy",
                "damping_dissipation", "friction_dissipation", "fracture_dissipation", "bank")
 DOF_INDEX = {"x": 0, "y": 1, "theta": 2}
+BOND_MODELS = {"brittle": BRITTLE, "softening": SOFTENING}
 
 
 class SimulationError(RuntimeError):
@@ -30,7 +32,8 @@ class SimulationError(RuntimeError):
 @dataclass
 class BreakRecord:
     """Bond breaks in order: bond index, step, time [s], mode (1 tensile, 2 shear),
-    position of the bond midpoint [m], area A_c [m^2], stored energy at break [J]."""
+    position of the bond midpoint [m], area A_c [m^2], stored energy at break [J],
+    elastic energy the break released (stored minus what a contact keeps) [J]."""
 
     bond: np.ndarray
     step: np.ndarray
@@ -40,6 +43,7 @@ class BreakRecord:
     y: np.ndarray
     area: np.ndarray
     energy: np.ndarray
+    released: np.ndarray
 
 
 class Simulation:
@@ -50,11 +54,16 @@ class Simulation:
     viscous_damping: mass-proportional coefficient c [1/s]; contacts: search for new
     contacts between unbonded pairs (cell list with a skin, rebuilt when a particle
     moved more than 0.35 skin); gravity (gx, gy) [m/s^2].
+    bond_model: 'brittle' (linear to the strength, then released) or 'softening' (linear
+    softening in tension to w_f = 2 G_f/sigma_t); fracture_correction: the paper's
+    kinetic-energy correction of every break to G_f A_c (dem.fracture), with the bank
+    drained by at most `drain` of a group's relative kinetic energy per step.
     """
 
     def __init__(self, x, y, r, bonds: Bonds, material: Material, *, dt=None, safety=0.8,
                  local_damping=0.0, viscous_damping=0.0, contacts=True, skin=None,
-                 contact_stiffness_factor=1.0, gravity=(0.0, 0.0)):
+                 contact_stiffness_factor=1.0, gravity=(0.0, 0.0), bond_model="brittle",
+                 fracture_correction=False, drain=1.0):
         r = np.ascontiguousarray(r, dtype=float)
         n = len(r)
         checks.positive_int("number of particles", n)
@@ -90,7 +99,19 @@ class Simulation:
         self.diag = np.zeros(kr.DIAG_SIZE)
         cap = max(bonds.n, 1)
         self.ev_int = np.zeros((cap, 3), dtype=np.int64)
-        self.ev_flt = np.zeros((cap, 3))
+        self.ev_flt = np.zeros((cap, EV_FLT_SIZE))
+        self.bond_model = checks.choice("bond_model", bond_model, tuple(BOND_MODELS))
+        self.fracture_correction = bool(fracture_correction)
+        self.drain = checks.in_range("drain", drain, 0.0, 1.0, lo_open=True)
+        if (self.fracture_correction or bond_model == "softening") and not np.all(bonds.gf > 0):
+            raise checks.InputError("fracture_correction and bond_model='softening' need a fracture energy "
+                                    f"G_f > 0 on every bond (Material.fracture_energy), got min {bonds.gf.min()!r}")
+        if bond_model == "softening" and not np.all(np.isfinite(bonds.sigma_t)):
+            raise checks.InputError("bond_model='softening' needs a finite tensile strength on every bond")
+        order = np.argsort(np.concatenate([bonds.i, bonds.j]), kind="stable")
+        self._adj_bond = (order % max(bonds.n, 1)).astype(np.int64)
+        self._adj_ptr = np.searchsorted(np.concatenate([bonds.i, bonds.j])[order], np.arange(n + 1)).astype(np.int64)
+        self.owed = np.zeros(bonds.n)
         self.ev_count = np.zeros(1, dtype=np.int64)
         self.contacts = contacts
         self.skin = float(skin) if skin is not None else 0.1 * float(r.mean())
@@ -233,15 +254,18 @@ class Simulation:
 
     def kernel_args(self):
         """Tuples of arrays the kernels take: particles P, supports/loads BC, bonds B,
-        contacts C, break events EV (views: the kernels update them in place)."""
+        contacts C, fracture options FR, break events EV (the kernels update them in place)."""
         b, c = self.bonds, self.contact_arrays
         boundary, bk, bp = self._boundary_dofs()
         P = (self.q, self.v, self.f, self.f_released, self.m)
         BC = (boundary, bk, bp, self.fixed, self.vpres, self.fext, self.fb_prev, self.dx_prev)
-        B = (b.i, b.j, b.L0, b.ratio_i, b.area, b.kn, b.ks, b.us, b.state, b.sigma_t, b.cohesion, b.tan_phi)
+        B = (b.i, b.j, b.L0, b.ratio_i, b.area, b.kn, b.ks, b.us, b.state, b.sigma_t, b.cohesion, b.tan_phi,
+             b.w, b.gf)
         C = (c["i"], c["j"], c["ratio"], c["L0"], c["kn"], c["ks"], c["us"])
+        FR = (BOND_MODELS[self.bond_model], self.fracture_correction, self._adj_ptr, self._adj_bond,
+              self.owed, self.drain)
         EV = (self.ev_int, self.ev_flt, self.ev_count)
-        return P, BC, B, C, EV
+        return P, BC, B, C, FR, EV
 
     @property
     def drift_limit(self) -> float:
@@ -249,10 +273,10 @@ class Simulation:
 
     def _advance(self, nsteps):
         while nsteps > 0:
-            P, BC, B, C, EV = self.kernel_args()
+            P, BC, B, C, FR, EV = self.kernel_args()
             done, status = kr.advance(
                 nsteps, self.step_count, self.dt, self.ramp_steps, P, BC, self.gravity[0], self.gravity[1],
-                self.local_damping, self.viscous_damping, self.drift_limit, B, C, self.material.mu, EV,
+                self.local_damping, self.viscous_damping, self.drift_limit, B, C, FR, self.material.mu, EV,
                 self.ledger, self.diag)
             self.step_count += done
             self.time += done * self.dt
@@ -325,8 +349,9 @@ class Simulation:
         k = int(self.ev_count[0])
         ei, ef = self.ev_int[:k], self.ev_flt[:k]
         return BreakRecord(bond=ei[:, 0].copy(), step=ei[:, 1].copy(), time=ei[:, 1] * self.dt,
-                           mode=ei[:, 2].copy(), x=ef[:, 1].copy(), y=ef[:, 2].copy(),
-                           area=self.bonds.area[ei[:, 0]], energy=ef[:, 0].copy())
+                           mode=ei[:, 2].copy(), x=ef[:, EV_X].copy(), y=ef[:, EV_Y].copy(),
+                           area=self.bonds.area[ei[:, 0]], energy=ef[:, EV_STORED].copy(),
+                           released=ef[:, EV_RELEASED].copy())
 
     # ----- static solve -------------------------------------------------------
     def stiffness(self):

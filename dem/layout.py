@@ -1,0 +1,23 @@
+"""Array layouts shared by the Numba kernels: ledger and diagnostic slots, status codes,
+compiler options."""
+
+# ledger slots: W_EXT, D_* and BANK accumulate; U_*, KINETIC are the current values.
+# BANK is minus the fracture energy charged at breaks but not yet taken from the
+# kinetic energy (so W_EXT = U + K + D_DAMP + D_FRIC + D_FRAC + BANK).
+W_EXT, U_BOND, U_CONTACT, KINETIC, D_DAMP, D_FRIC, D_FRAC, BANK = range(8)
+LEDGER_SIZE = 8
+# diagnostics slots (recomputed every step)
+SUM_UNBALANCED, N_FREE, SUM_PAIR_FORCE, N_PAIRS, MAX_DRIFT = range(5)
+DIAG_SIZE = 5
+# status codes of the stepping loops
+OK, REBUILD, NOT_FINITE = 0, 1, 2
+# break-event columns: ev_int = (bond, step, mode); ev_flt = (stored energy, x, y,
+# released energy, released force on i: fx, fy, released moments on i and j)
+EV_STORED, EV_X, EV_Y, EV_RELEASED, EV_FX, EV_FY, EV_MI, EV_MJ = range(8)
+EV_FLT_SIZE = 8
+# bond models
+BRITTLE, SOFTENING = 0, 1
+
+# IEEE-safe fast-math subset (no 'nnan'/'ninf': strengths may be inf, NaN must propagate
+# to the watchdog); numpy error model: no zero-division checks in the hot loops
+FAST = dict(cache=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"}, error_model="numpy")

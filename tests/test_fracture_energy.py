@@ -1,0 +1,113 @@
+"""Energy-consistent breakage: the paper's correction with its bank, the softening bond."""
+import numpy as np
+import pytest
+
+from brittle.checks import InputError
+from dem.bonds import baseline_stiffness, install_bonds
+from dem.material import Material
+from dem.simulation import Simulation
+
+R = 1e-3
+
+
+def chain(n, material, **kw):
+    """n equal discs in a row along x, touching, bonded neighbour to neighbour."""
+    x = np.arange(n) * 2 * R
+    y = np.zeros(n)
+    r = np.full(n, R)
+    b = install_bonds(x, y, r, gap=1e-9)
+    baseline_stiffness(b, material)
+    b.set_strength(material)
+    return Simulation(x, y, r, b, material, contacts=False, **kw)
+
+
+def total(sim):
+    e = sim.energy()
+    return (e["bond_energy"] + e["contact_energy"] + e["kinetic_energy"] + e["damping_dissipation"]
+            + e["friction_dissipation"] + e["fracture_dissipation"] + e["bank"])
+
+
+def pull_apart(sim, speed):
+    """Free pair flying apart (zero momentum): the bond stretches until it breaks."""
+    sim.v[0, 0], sim.v[0, -1] = -speed, speed
+
+
+def momentum(sim):
+    return (sim.m[:2] * sim.v[:2]).sum(axis=1)
+
+
+STRENGTH = dict(E=30e9, nu=0.25, tensile_strength=3e6, cohesion=1e9)
+
+
+@pytest.mark.parametrize("gf, sign", [(1e-3, -1), (0.5, +1), (1e3, +1)])
+def test_two_disc_break_ledger_is_exact(gf, sign):
+    """Kinetic energy 2e-3 J, stored at break 6e-4 J: G_f A = 2e-6 J (dE < 0, given back),
+    1e-3 J (dE > 0, taken from the pair), 2 J (more than there is: banked)."""
+    sim = chain(2, Material(**STRENGTH, fracture_energy=gf), fracture_correction=True, safety=0.02)
+    pull_apart(sim, 0.5)
+    sim.run(1)
+    e0, p0 = total(sim), momentum(sim)
+    for _ in range(400):
+        sim.run(1)
+        assert total(sim) == pytest.approx(e0, rel=1e-9)
+        assert np.all(np.abs(momentum(sim) - p0) < 1e-12 * np.abs(sim.m[0, 0] * 1.0))
+        assert sim.owed.min() >= 0.0 and sim.energy()["bank"] <= 0.0
+    brk = sim.breaks()
+    assert brk.bond.size == 1
+    target = gf * brk.area[0]
+    dE = target - brk.released[0]
+    assert np.sign(dE) == sign
+    e = sim.energy()
+    assert e["fracture_dissipation"] == pytest.approx(target, rel=1e-12)
+    kinetic_left = e["kinetic_energy"]
+    if gf == 1e3:  # more than there is: all relative motion is taken, the rest is owed
+        assert -e["bank"] == pytest.approx(target - (e0 - 0.0) + 0.0 + kinetic_left, rel=1e-9)
+        assert kinetic_left == pytest.approx(0.0, abs=1e-12 * e0)
+    else:
+        assert e["bank"] == 0.0
+
+
+def test_bank_is_drained_as_kinetic_energy_appears():
+    """Break a bond under a prescribed pull (no kinetic energy at hand: all banked), then
+    the vibration of the rest of the chain pays the debt without ever overdrawing it."""
+    mat = Material(**STRENGTH, fracture_energy=50.0)
+    sim = chain(4, mat, fracture_correction=True, safety=0.3)
+    sim.bonds.sigma_t[0] = 1e6  # the first bond is the weakest
+    sim.fix(0)
+    sim.v[0, 1:] = [0.5, 0.2, 0.8]  # away from the fixed disc, and vibrating among themselves
+    owed = []
+    for _ in range(4000):
+        sim.run(1)
+        assert sim.owed.min() >= 0.0
+        owed.append(sim.owed.sum())
+    owed = np.array(owed)
+    assert owed.max() > 0
+    assert owed[-1] < owed.max()  # drained
+    assert -sim.energy()["bank"] == pytest.approx(owed[-1], rel=1e-12, abs=1e-18)
+
+
+def test_softening_bond_dissipates_gf_area():
+    gf = 20.0
+    mat = Material(**STRENGTH, fracture_energy=gf)
+    sim = chain(2, mat, bond_model="softening", safety=0.5)
+    sim.fix(0)
+    sim.fix(1, dofs=("y", "theta"))
+    wf = 2 * gf / mat.tensile_strength
+    v = 0.05
+    sim.fix(1, dofs=("x",), velocity=v)
+    sim.run(int(1.3 * wf / (v * sim.dt)))
+    assert sim.bonds.state[0] == 1
+    e = sim.energy()
+    area = sim.bonds.area[0]
+    assert e["fracture_dissipation"] == pytest.approx(gf * area, rel=5e-3)
+    # exact on each branch; the kinks at the peak and at separation cost O(step^2)
+    assert abs(e["residual"]) < 1e-4 * e["boundary_work"]
+
+
+def test_fracture_options_need_a_fracture_energy():
+    with pytest.raises(InputError, match="G_f"):
+        chain(2, Material(**STRENGTH), fracture_correction=True)
+    with pytest.raises(InputError, match="G_f"):
+        chain(2, Material(**STRENGTH), bond_model="softening")
+    with pytest.raises(InputError, match="bond_model"):
+        chain(2, Material(**STRENGTH, fracture_energy=1.0), bond_model="plastic")
