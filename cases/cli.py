@@ -18,6 +18,7 @@ from brittle.checks import InputError
 SUBCOMMANDS = {
     "reference": "cases.reference",
     "bench": "cases.bench",
+    "ucs": "cases.ucs",
 }
 
 

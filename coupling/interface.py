@@ -95,9 +95,8 @@ def interface_forces(q, v, f, r, pq, pq0, pv, pf, face_start, face_sign, fX0, fo
             fs = -ks[c] * su
             if kind == FRICTIONAL and abs(fs) > mu * fn:
                 cap = mu * fn
-                su_c = -cap / ks[c] if fs > 0 else cap / ks[c]
-                lost += 0.5 * ks[c] * (su * su - su_c * su_c)
-                su = su_c
+                lost += cap * (abs(su) - cap / ks[c])  # friction work: force times slip
+                su = -cap / ks[c] if fs > 0 else cap / ks[c]
                 fs = -ks[c] * su
         us[c] = su
         u += 0.5 * (kn[c] * delta * delta + ks[c] * su * su)

@@ -57,6 +57,7 @@ class PlatenSystem:
     names: list = field(default_factory=list)
     node_slices: list = field(default_factory=list)
     top_face_nodes: np.ndarray = None  # nodes whose y carries the top load or velocity
+    triangles: np.ndarray = None       # FE platens' elements (node ids of this system)
 
     def __post_init__(self):
         nn = self.q0.shape[1]
@@ -146,9 +147,12 @@ def build_platens(spec: PlatenSpec, width, y_bottom, y_top, thickness_t, *, load
     offset = 0
     top_nodes = None
     fext0 = []
+    triangles = []
     for side, (q0, m, fixed, K, face, owner, load_nodes, body) in zip(SIDES, parts):
         nn = q0.shape[1]
         fx = np.zeros((3, nn))
+        if body is not None:
+            triangles.append(body.triangles + offset)
         if side == "top":
             if spec.model == "rigid":
                 load_nodes = np.array([0])
@@ -175,7 +179,8 @@ def build_platens(spec: PlatenSpec, width, y_bottom, y_top, thickness_t, *, load
                           fext0=np.hstack(fext0), K=sp.block_diag(Ks, format="csr"),
                           face_start=sizes.astype(np.int64), face_sign=np.array([1.0, -1.0]),
                           fX0=np.hstack(faces), fowner=np.concatenate(owners).astype(np.int64),
-                          names=list(SIDES), node_slices=slices, top_face_nodes=top_nodes)
+                          names=list(SIDES), node_slices=slices, top_face_nodes=top_nodes,
+                          triangles=np.vstack(triangles) if triangles else None)
     if kind == "velocity":
         system.vpres[1, top_nodes] = value
     return system

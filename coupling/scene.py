@@ -124,13 +124,16 @@ class CoupledRun:
     # ----- set-up -------------------------------------------------------------
     def _particle_supports(self, gap):
         """No platens: normal constraint on the bottom particles (one pinned in x) and the
-        load on the top particles (paper section 5)."""
+        load on the top particles (paper section 5). Discs with fewer than two bonds
+        (rattlers, dangling discs) are left out: a load on them drives a mechanism."""
         p, sim = self.packing, self.dem
+        b = sim.bonds
+        held = np.bincount(np.concatenate([b.i, b.j]), minlength=p.n) >= 2
         lo, hi = (p.y - p.r).min(), (p.y + p.r).max()
-        bottom = np.flatnonzero(p.y - p.r <= lo + gap)
-        top = np.flatnonzero(p.y + p.r >= hi - gap)
+        bottom = np.flatnonzero((p.y - p.r <= lo + gap) & held)
+        top = np.flatnonzero((p.y + p.r >= hi - gap) & held)
         if bottom.size == 0 or top.size == 0:
-            raise checks.InputError("no particle touches the bottom or the top of the box: "
+            raise checks.InputError("no bonded particle touches the bottom or the top of the specimen: "
                                     f"bottom {bottom.size}, top {top.size} within gap={gap:g} m")
         sim.fix(bottom, dofs=("y",))
         sim.fix(bottom[np.argmin(abs(p.x[bottom] - 0.5 * p.width))], dofs=("x",))

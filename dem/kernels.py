@@ -54,24 +54,26 @@ def _apply(f, i, j, fn, fs, nx, ny, li, lj):
 
 
 @njit(inline="always", **FAST)
-def _frictional(dn, us, kn, ks, mu):
-    """Compression-only normal spring and Coulomb-capped shear spring.
+def _frictional(dn, us, dus, kn, ks, mu):
+    """Compression-only normal spring and Coulomb-capped shear spring, from the stored
+    shear displacement us and this step's increment dus.
 
-    Returns Fn, Fs, the capped shear displacement, the stored energy and the energy
-    dissipated by the cap (drop of 1/2 ks us^2; on separation the whole shear energy).
+    Returns Fn, Fs, the new (capped) shear displacement, the stored energy and the energy
+    dissipated: the friction work mu |Fn| * slip, slip = |us + dus| - mu |Fn|/ks, or on
+    separation the shear energy that was stored (an open contact stores nothing).
     """
     if dn >= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.5 * ks * us * us
+    s = us + dus
     fn = kn * dn
-    fs = ks * us
+    fs = ks * s
     cap = -mu * fn
     lost = 0.0
     if abs(fs) > cap:
-        us_c = cap / ks if fs > 0 else -cap / ks
-        lost = 0.5 * ks * (us * us - us_c * us_c)
-        us = us_c
-        fs = ks * us
-    return fn, fs, us, 0.5 * (kn * dn * dn + ks * us * us), lost
+        lost = cap * (abs(s) - cap / ks)
+        s = cap / ks if fs > 0 else -cap / ks
+        fs = ks * s
+    return fn, fs, s, 0.5 * (kn * dn * dn + ks * s * s), lost
 
 
 @njit(**FAST)
@@ -94,7 +96,8 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
         j = bj[b]
         d, nx, ny, li, lj = _frame(q, i, j, ratio_i[b])
         dn = d - L0[b]
-        s = us[b] + _shear_rate(v, i, j, nx, ny, li, lj) * dt
+        dus = _shear_rate(v, i, j, nx, ny, li, lj) * dt
+        s = us[b] + dus
         if state[b] == 0:
             fs = ks[b] * s
             a = area[b]
@@ -127,7 +130,7 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
             ev_count[0] = k + 1
             fn_b = fn
             fs_b = fs
-            fn, fs, s, e_c, lost = _frictional(dn, s, kn[b], ks[b], mu)
+            fn, fs, s, e_c, lost = _frictional(dn, s, 0.0, kn[b], ks[b], mu)
             _apply(fr, i, j, fn_b - fn, fs_b - fs, nx, ny, li, lj)
             ev_flt[k, EV_RELEASED] = e_stored - e_c  # all the contact does not retain
             ev_flt[k, EV_FX] = (fn_b - fn) * nx - (fs_b - fs) * ny
@@ -136,7 +139,7 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
             ev_flt[k, EV_MJ] = lj * (fs_b - fs)
             ledger[D_FRAC] += e_stored - e_c
         else:
-            fn, fs, s, e_c, lost = _frictional(dn, s, kn[b], ks[b], mu)
+            fn, fs, s, e_c, lost = _frictional(dn, us[b], dus, kn[b], ks[b], mu)
             ledger[D_FRIC] += lost
         us[b] = s
         u_cont += e_c
@@ -157,8 +160,8 @@ def contact_forces(q, v, f, ci, cj, ratio_i, L0, kn, ks, us, mu, dt, ledger, dia
         i = ci[c]
         j = cj[c]
         d, nx, ny, li, lj = _frame(q, i, j, ratio_i[c])
-        s = us[c] + _shear_rate(v, i, j, nx, ny, li, lj) * dt
-        fn, fs, s, e_c, lost = _frictional(d - L0[c], s, kn[c], ks[c], mu)
+        fn, fs, s, e_c, lost = _frictional(d - L0[c], us[c], _shear_rate(v, i, j, nx, ny, li, lj) * dt,
+                                           kn[c], ks[c], mu)
         us[c] = s
         u += e_c
         ledger[D_FRIC] += lost

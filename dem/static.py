@@ -51,13 +51,13 @@ class MechanismError(RuntimeError):
     """The load drives a zero-stiffness mode (a floating particle or cluster)."""
 
 
-def solve_supported(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, *, rtol: float = 1e-8):
+def solve_supported(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, *, rtol: float = 1e-6):
     """Solve K u = f with u = 0 on the DOFs flagged in `fixed`.
 
     DOFs without stiffness (e.g. rotations when ks = 0, unbonded particles) carry no
-    energy and are held at zero. If the rest is exactly singular (mechanisms) it is
-    regularised by 1e-12 mean(diag K); a load that drives a mechanism leaves a
-    residual and is refused.
+    energy and are held at zero. If the rest is singular or nearly so (mechanisms: the
+    plain solve leaves a residual above rtol) it is regularised by 1e-12 mean(diag K);
+    a load that drives a mechanism still leaves a residual and is refused.
     Returns u (with zeros on fixed DOFs) and the reactions r = K u - f on fixed DOFs.
     """
     K = sp.csr_matrix(K)
@@ -69,19 +69,29 @@ def solve_supported(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, *, rtol: f
     if free.size == 0:
         raise checks.InputError("static solve: every DOF is fixed or has no stiffness")
     Kff = K[free][:, free].tocsc()
+    ff = f[free]
+    fnorm = np.linalg.norm(ff)
+
+    def residual(uf):
+        if not np.all(np.isfinite(uf)):
+            return np.inf, None
+        res = Kff @ uf - ff
+        return np.linalg.norm(res) / (fnorm if fnorm > 0 else 1.0), res
+
     try:
-        uf = spla.splu(Kff, permc_spec="COLAMD").solve(f[free])
-    except RuntimeError:  # exactly singular: regularise the mechanisms
+        uf = spla.splu(Kff, permc_spec="COLAMD").solve(ff)
+        rel, res = residual(uf)
+    except RuntimeError:  # exactly singular
+        rel = np.inf
+    if rel > rtol:  # singular or nearly so (mechanisms): regularise
         eps = 1e-12 * Kff.diagonal().mean()
-        uf = spla.splu((Kff + eps * sp.identity(free.size, format="csc")).tocsc(),
-                       permc_spec="COLAMD").solve(f[free])
-    res = Kff @ uf - f[free]
-    fnorm = np.linalg.norm(f[free])
-    if not np.all(np.isfinite(uf)) or (fnorm > 0 and np.linalg.norm(res) > rtol * fnorm):
-        worst = free[np.argmax(np.abs(res))] if np.all(np.isfinite(res)) else free[0]
+        uf = spla.splu((Kff + eps * sp.identity(free.size, format="csc")).tocsc(), permc_spec="COLAMD").solve(ff)
+        rel, res = residual(uf)
+    if rel > rtol:
+        worst = free[np.argmax(np.abs(res))] if res is not None else free[0]
         raise MechanismError(
-            f"static solve: the load drives a mechanism (residual {np.linalg.norm(res) / max(fnorm, 1e-300):.2e} "
-            f"relative, worst at particle {worst // 3}); support or bond the floating particles")
+            f"static solve: the load drives a mechanism (residual {rel:.2e} relative, worst at particle "
+            f"{worst // 3}); support or bond the floating particles")
     u = np.zeros_like(f)
     u[free] = uf
     reactions = K @ u - f

@@ -1,0 +1,248 @@
+"""`brittle ucs`: uniaxial compression of the paper's specimen with fracture statistics
+(paper.md section 5, Figs. 5-6).
+
+Specimen 5 cm x 10 cm, 13 097 discs, radii uniform in [0.228, 0.422] mm, rho 2500,
+E 30 GPa, nu 0.22, sigma_t = c = 3 MPa, phi = 30 deg. Loading: bottom particles held
+in y (one pinned in x) and the top particles driven down at a ramped velocity (the
+paper), or FE steel platens with a frictional interface (--platens steel).
+Stiffness: the strain-energy equivalence of paper Eq. 2-4 applied to this specimen
+itself: one static solve at 1 MPa without platens gives alpha = U_dem/U_fem against the
+plane-strain closed form, and every spring is scaled by alpha (not the fitted alpha(N)).
+Report point P1: the first post-peak record with a through-going crack cluster.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from brittle import checks
+from brittle.atomic import write_json
+from coupling.output import VtkSeries, write_csv
+from coupling.platens import PlatenSpec
+from coupling.scene import Pressure, Scene, Velocity
+from dem import indices
+from dem.material import Material
+from dem.packing import random_packing
+from fem.reference import analytic_energy
+
+UCS_PARTICLES = 13097
+UCS_WIDTH, UCS_HEIGHT = 0.05, 0.10
+UCS_RMIN, UCS_RMAX = 0.228e-3, 0.422e-3
+UCS_MATERIAL = Material(E=30e9, nu=0.22, rho=2500.0, tensile_strength=3e6, cohesion=3e6, friction_angle=30.0)
+PAPER = {"fracture_degree": 0.042, "crack_angle_deg": 64.0, "penetration": [1.53, 1.69],
+         "report_strain": 258e-6, "mohr_coulomb_angle_deg": 60.0}
+
+
+def ucs_pack(n: int = UCS_PARTICLES, seed: int = 1):
+    """The uniaxial pack with n discs at the paper's packing density (box scaled with sqrt(n))."""
+    s = math.sqrt(n / UCS_PARTICLES)
+    return random_packing(n, UCS_WIDTH * s, UCS_HEIGHT * s, rmin=UCS_RMIN, rmax=UCS_RMAX, seed=seed)
+
+
+def energy_alpha(pack, material: Material) -> float:
+    """alpha = U_dem / U_fem of the specimen without platens at 1 MPa (plane strain)."""
+    run = Scene(pack, material, platens=None, loading=Pressure(1e6), contacts=False).build()
+    s = run.solve_static()
+    H = (pack.y + pack.r).max() - (pack.y - pack.r).min()
+    return s["energy_dem"] / analytic_energy(1e6, pack.width, H, material.E, material.nu, material.thickness)
+
+
+def build(pack, material, *, platens="none", strain_rate=0.1, ramp_fraction=0.05, alpha=1.0,
+          platen_friction=0.3, local_damping=0.7, safety=0.8):
+    """The loaded scene: top velocity v = strain_rate * H, ramped over ramp_fraction of the
+    time to 1000 microstrain; Cundall local damping (PFC's default 0.7 for quasi-static
+    tests; its dissipation is booked in the ledger)."""
+    checks.choice("platens", platens, ("none", "steel"))
+    H = (pack.y + pack.r).max() - (pack.y - pack.r).min()
+    v = checks.positive("strain_rate", strain_rate) * H
+    kw = dict(calibration=alpha, local_damping=local_damping, safety=safety, contacts=True)
+    probe = Scene(pack, material, platens=None, loading=Velocity(-v), **kw).build()
+    ramp = int(ramp_fraction * 1e-3 / strain_rate / probe.dt)
+    if platens == "none":
+        return Scene(pack, material, platens=None, loading=Velocity(-v, ramp), **kw).build()
+    return Scene(pack, material, platens=PlatenSpec(model="fe-dynamic"), interface="frictional",
+                 interface_friction=platen_friction, loading=Velocity(-v, ramp), **kw).build()
+
+
+class Probe:
+    """Macro measures of a running UCS: axial stress and strain, lateral strain."""
+
+    def __init__(self, run):
+        p = run.packing
+        self.run = run
+        self.H = (p.y + p.r).max() - (p.y - p.r).min()
+        self.W = p.width
+        tol = 2 * p.r.mean()
+        self.left = np.flatnonzero(p.x - p.r < (p.x - p.r).min() + tol)
+        self.right = np.flatnonzero(p.x + p.r > (p.x + p.r).max() - tol)
+        self.top = np.flatnonzero(p.y + p.r > (p.y + p.r).max() - tol)
+
+    def strain(self) -> float:
+        """Axial compressive strain: mean shortening of the top layer over H."""
+        return float(-self.run.dem.displacement[1, self.top].mean() / self.H)
+
+    def lateral_strain(self) -> float:
+        d = self.run.dem.displacement[0]
+        return float((d[self.right].mean() - d[self.left].mean()) / self.W)
+
+    def stress(self) -> float:
+        """Axial compressive stress [Pa]: bottom reaction over W t."""
+        return self.run.reaction_bottom() / (self.W * self.run.scene.material.thickness)
+
+
+def through_going(run, box) -> bool:
+    rec = run.dem.breaks()
+    if rec.bond.size == 0:
+        return False
+    b = run.dem.bonds
+    pen = indices.penetration(b.i[rec.bond], b.j[rec.bond], run.dem.q[0], run.dem.q[1], run.dem.r, box,
+                              rec.area)
+    return bool(pen.through_going.any())
+
+
+def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_limit=1.2e-3,
+            records=240, frames=12, seed=1, out=None, progress=True, material=UCS_MATERIAL,
+            local_damping=0.7, platen_friction=0.3) -> dict:
+    """Load through the peak into softening (to strain_limit or below half the peak)."""
+    t0 = time.perf_counter()
+    pack = ucs_pack(checks.positive_int("particles", particles, minimum=50), seed)
+    alpha = energy_alpha(pack, material)
+    run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=alpha,
+                local_damping=local_damping, platen_friction=platen_friction)
+    probe = Probe(run)
+    box = ((pack.x - pack.r).min(), (pack.y - pack.r).min(), (pack.x + pack.r).max(), (pack.y + pack.r).max())
+    total_steps = int(strain_limit / strain_rate / run.dt) + run.ramp_steps
+    every = max(1, total_steps // checks.positive_int("records", records))
+    series = VtkSeries(Path(out) / "vtk") if out else None
+    frame_every = max(1, records // max(frames, 1))
+    rows, p1, peak = [], None, (0.0, 0.0)
+    bar = tqdm(total=total_steps, desc=f"ucs {pack.n} discs", unit="step", file=sys.stderr,
+               disable=not progress, mininterval=2.0)
+    k = 0
+    while run.dem.step_count < total_steps:
+        run.run(every)
+        bar.update(every)
+        e = run.energy()
+        rec = run.dem.breaks()
+        deg = indices.fracture_degree(run.dem.bonds.area, run.dem.bonds.state)
+        row = {"step": run.dem.step_count, "time": run.dem.time, "strain": probe.strain(),
+               "lateral_strain": probe.lateral_strain(), "stress": probe.stress(), "breaks": rec.bond.size,
+               "fracture_degree": deg.total, "fracture_degree_tensile": deg.tensile,
+               "fracture_degree_shear": deg.shear, **e}
+        rows.append(row)
+        if row["stress"] > peak[0]:
+            peak = (row["stress"], row["strain"])
+        elif p1 is None and row["stress"] < peak[0] and through_going(run, box):
+            p1 = {"row": row, "state": indices.fracture_state_of(run.dem, box=box),
+                  "q": run.dem.q.copy(), "breaks": rec}
+        if series is not None and k % frame_every == 0:
+            series.write(run)
+        k += 1
+        if peak[0] > 0 and row["stress"] < 0.5 * peak[0]:
+            break
+    bar.close()
+    res = summarize(run, rows, p1, peak, pack, alpha, box)
+    res.update(platens=platens, strain_rate=strain_rate, wall_time=time.perf_counter() - t0)
+    if out:
+        write_outputs(Path(out), run, rows, p1, res, box)
+    return res
+
+
+def _linear_fit(x, y):
+    A = np.column_stack([x, np.ones_like(x)])
+    return np.linalg.lstsq(A, y, rcond=None)[0][0]
+
+
+def summarize(run, rows, p1, peak, pack, alpha, box) -> dict:
+    s = np.array([r["stress"] for r in rows])
+    e = np.array([r["strain"] for r in rows])
+    lat = np.array([r["lateral_strain"] for r in rows])
+    lin = (s > 0.1 * peak[0]) & (s < 0.5 * peak[0]) & (e < peak[1])
+    E = _linear_fit(e[lin], s[lin]) if lin.sum() >= 2 else float("nan")
+    nu = _linear_fit(e[lin], lat[lin]) if lin.sum() >= 2 else float("nan")  # expansion over shortening
+    final = rows[-1]
+    res = {"particles": int(pack.n), "bonds": int(run.dem.bonds.n), "alpha": float(alpha),
+           "peak_stress": float(peak[0]), "strain_at_peak": float(peak[1]),
+           "youngs_modulus": float(E), "poisson_ratio": float(nu), "steps": int(run.dem.step_count),
+           "dt": run.dt, "final_strain": final["strain"],
+           "energy_residual": float(abs(final["residual"]) / max(abs(final["boundary_work"]), 1e-300)),
+           "energy": {k: final[k] for k in ("boundary_work", "bond_energy", "contact_energy", "interface_energy",
+                                             "platen_energy", "kinetic_energy", "damping_dissipation",
+                                             "friction_dissipation", "fracture_dissipation", "residual")},
+           "paper": PAPER}
+    if p1 is None:
+        st = indices.fracture_state_of(run.dem, box=box)
+        res.update(report_strain=None, through_going=st["through_going"])
+    else:
+        st = p1["state"]
+        res.update(report_strain=p1["row"]["strain"], report_stress=p1["row"]["stress"],
+                   through_going=st["through_going"])
+    res.update(fracture_degree=st["fracture_degree"], fracture_degree_tensile=st["fracture_degree_tensile"],
+               fracture_degree_shear=st["fracture_degree_shear"], penetration=st["penetration"],
+               direction=st["direction"], crack_angle_deg=st["cluster_angle_deg"],
+               all_breaks_angle_deg=st["crack_angle_deg"], fabric_angle_deg=st["fabric_angle_deg"],
+               fabric_anisotropy=st["fabric_anisotropy"], n_breaks=st["n_breaks"],
+               literal_gradient_vector=st["literal_gradient_vector"])
+    ang = res["crack_angle_deg"]
+    res["angle_to_mohr_coulomb_deg"] = None if ang is None else float(min(abs(ang - 60.0), abs(ang - 120.0)))
+    return res
+
+
+def write_outputs(out: Path, run, rows, p1, res, box):
+    from cases import fracture_plots as fp
+
+    keys = list(rows[0])
+    write_csv(out / "ucs_series.csv", {k: [r[k] for r in rows] for k in keys})
+    rec = p1["breaks"] if p1 is not None else run.dem.breaks()
+    q = p1["q"] if p1 is not None else run.dem.q
+    b = run.dem.bonds
+    write_csv(out / "breaks.csv", {"bond": rec.bond, "step": rec.step, "time": rec.time, "mode": rec.mode,
+                                   "x": rec.x, "y": rec.y, "area": rec.area, "stored_energy": rec.energy})
+    allrec = run.dem.breaks()
+    write_csv(out / "breaks_all.csv", {"bond": allrec.bond, "step": allrec.step, "time": allrec.time,
+                                       "mode": allrec.mode, "x": allrec.x, "y": allrec.y, "area": allrec.area,
+                                       "stored_energy": allrec.energy})
+    fp.stress_strain_degree(out / "stress_strain.png", [r["strain"] for r in rows], [r["stress"] for r in rows],
+                            [r["fracture_degree"] for r in rows],
+                            tensile=[r["fracture_degree_tensile"] for r in rows],
+                            shear=[r["fracture_degree_shear"] for r in rows],
+                            title=f"UCS, {res['particles']} discs, platens: {res['platens']}")
+    strain_txt = f"{res['report_strain'] * 1e6:.0f}" if res["report_strain"] else "end"
+    fp.fracture_map(out / "fracture_map.png", q[0], q[1], run.dem.r, rec.x, rec.y, rec.mode,
+                    i=b.i[rec.bond], j=b.j[rec.bond], box=box,
+                    title=f"breaks at P1 ({strain_txt} microstrain): tensile red, shear black")
+    nx, ny = indices.bond_normals(b.i[rec.bond], b.j[rec.bond], q[0], q[1])
+    edges, vals = indices.rose(nx, ny, rec.area)
+    fp.rose_diagram(out / "rose.png", edges, vals, title="broken-bond normals at P1")
+    write_json(out / "ucs.json", res)
+
+
+def add_parser(sub):
+    p = sub.add_parser("ucs", help="uniaxial compression with fracture statistics (paper section 5)")
+    p.add_argument("--platens", choices=("none", "steel"), default="none",
+                   help="none: the paper's normal constraints; steel: FE platens with friction")
+    p.add_argument("--particles", type=int, default=UCS_PARTICLES)
+    p.add_argument("--strain-rate", type=float, default=0.1, help="axial strain rate, 1/s (default %(default)g)")
+    p.add_argument("--strain-limit", type=float, default=1.2e-3, help="stop at this axial strain")
+    p.add_argument("--local-damping", type=float, default=0.7, help="Cundall coefficient (default %(default)g)")
+    p.add_argument("--platen-friction", type=float, default=0.3, help="steel platens: interface mu")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--out", default="results/ucs")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run)
+
+
+def run(args) -> dict:
+    res = run_ucs(particles=args.particles, platens=args.platens, strain_rate=args.strain_rate,
+                  strain_limit=args.strain_limit, seed=args.seed, out=args.out,
+                  local_damping=args.local_damping, platen_friction=args.platen_friction)
+    if not args.json:
+        for k in ("particles", "peak_stress", "strain_at_peak", "youngs_modulus", "poisson_ratio", "report_strain",
+                  "fracture_degree", "crack_angle_deg", "through_going", "energy_residual", "wall_time"):
+            print(f"{k:24s} {res[k]}")
+    return res
