@@ -6,8 +6,9 @@ E 30 GPa, nu 0.22, sigma_t = c = 3 MPa, phi = 30 deg. Loading: bottom particles 
 in y (one pinned in x) and the top particles driven down at a ramped velocity (the
 paper), or FE steel platens with a frictional interface (--platens steel).
 Stiffness: the strain-energy equivalence of paper Eq. 2-4 applied to this specimen
-itself: one static solve at 1 MPa without platens gives alpha = U_dem/U_fem against the
-plane-strain closed form, and every spring is scaled by alpha (not the fitted alpha(N)).
+itself: one static solve at 1 MPa between rigid frictionless platens gives
+alpha = U_dem/U_fem against the plane-strain closed form, and every spring is scaled
+by alpha (not the fitted alpha(N) law).
 Report point P1: the first post-peak record with a through-going crack cluster.
 """
 from __future__ import annotations
@@ -45,8 +46,10 @@ def ucs_pack(n: int = UCS_PARTICLES, seed: int = 1):
 
 
 def energy_alpha(pack, material: Material) -> float:
-    """alpha = U_dem / U_fem of the specimen without platens at 1 MPa (plane strain)."""
-    run = Scene(pack, material, platens=None, loading=Pressure(1e6), contacts=False).build()
+    """alpha = U_dem / U_fem of the specimen at 1 MPa between rigid frictionless platens
+    (U_dem: bonds + interface springs) against the plane-strain closed form, which a
+    frictionless rigid platen leaves exact for the continuum (uniform stress)."""
+    run = Scene(pack, material, platens=PlatenSpec(model="rigid"), loading=Pressure(1e6), contacts=False).build()
     s = run.solve_static()
     H = (pack.y + pack.r).max() - (pack.y - pack.r).min()
     return s["energy_dem"] / analytic_energy(1e6, pack.width, H, material.E, material.nu, material.thickness)
@@ -101,7 +104,7 @@ def through_going(run, box) -> bool:
         return False
     b = run.dem.bonds
     pen = indices.penetration(b.i[rec.bond], b.j[rec.bond], run.dem.q[0], run.dem.q[1], run.dem.r, box,
-                              rec.area)
+                              rec.area, links=(b.i, b.j))
     return bool(pen.through_going.any())
 
 

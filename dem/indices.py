@@ -233,8 +233,11 @@ def _union_find(a, b, n):
     return root
 
 
-def crack_clusters(i, j, area=None) -> np.ndarray:
-    """Cluster label per broken bond; broken bonds sharing a particle are connected.
+def crack_clusters(i, j, area=None, links=None) -> np.ndarray:
+    """Cluster label per broken bond; broken bonds sharing a particle are connected, and
+    with `links` = (p, q) (e.g. all bonds of the elastic state) also broken bonds whose
+    particles are linked: a crack between two rows of discs breaks 'rungs' that share
+    no particle, so without links a through-going crack falls apart into short pieces.
 
     i, j: particles of each broken bond. Labels are 0, 1, ... by decreasing broken area
     (by decreasing number of breaks without `area`; ties by first occurrence), so label 0
@@ -247,7 +250,15 @@ def crack_clusters(i, j, area=None) -> np.ndarray:
         return np.zeros(0, dtype=np.int64)
     particles, inv = np.unique(np.concatenate((ii, jj)), return_inverse=True)
     m = len(ii)
-    root = _union_find(inv[:m], inv[m:], len(particles))
+    a, b = inv[:m], inv[m:]
+    if links is not None:
+        lp = _array("links[0]", links[0], dtype=np.int64)
+        lq = _array("links[1]", links[1], len(lp), "links[0]", dtype=np.int64)
+        sp = np.searchsorted(particles, lp).clip(max=len(particles) - 1)
+        sq = np.searchsorted(particles, lq).clip(max=len(particles) - 1)
+        both = (particles[sp] == lp) & (particles[sq] == lq)
+        a, b = np.concatenate((a, sp[both])), np.concatenate((b, sq[both]))
+    root = _union_find(a, b, len(particles))[:m]
     _, first, lab = np.unique(root, return_index=True, return_inverse=True)
     size = np.bincount(lab, weights=w)
     count = np.bincount(lab)
@@ -266,7 +277,7 @@ class Penetration(NamedTuple):
     clusters: int             # number of clusters
 
 
-def penetration(i, j, px, py, r, box, area=None, *, tol=None) -> Penetration:
+def penetration(i, j, px, py, r, box, area=None, *, tol=None, links=None) -> Penetration:
     """Penetration DD_i of the largest crack cluster (the project's reading of Eq. 15).
 
     DD_i = (max − min over the cluster's particles of p_i ± r) / L_i, 1 for a crack that
@@ -282,7 +293,7 @@ def penetration(i, j, px, py, r, box, area=None, *, tol=None) -> Penetration:
     w = np.ones(len(ii)) if area is None else _areas("area", area, len(ii), "i")
     if len(ii) == 0:
         return Penetration(np.zeros(2), np.zeros(2, bool), 0, 0.0, np.zeros(0, bool), 0)
-    labels = crack_clusters(ii, jj, w)
+    labels = crack_clusters(ii, jj, w, links)
     members = labels == 0
     p = np.unique(np.concatenate((ii[members], jj[members])))
     lo = np.array([np.min(pxa[p] - ra[p]), np.min(pya[p] - ra[p])])
@@ -380,14 +391,15 @@ def _num(v):
 
 
 def fracture_state(*, bond_area, x, y, area, mode, i, j, px, py, r, box=None,
-                   tol=None, bins=18) -> dict:
+                   tol=None, bins=18, links=None) -> dict:
     """All fracture indices as JSON-able numbers (None where undefined, e.g. no breaks).
 
     bond_area: A_c of every bond of the elastic state; x, y, area, mode, i, j: per break
     its position, area, mode (1 tensile, 2 shear) and particles; px, py, r: particles
     (normals and cluster extents use these positions); box: the specimen box (default:
     the bounding box of the particle discs); tol: through-going tolerance (default one
-    mean diameter); bins: rose bins over [0°, 180°).
+    mean diameter); bins: rose bins over [0°, 180°); links: particle pairs that connect
+    cracks (see crack_clusters; fracture_state_of passes all bonds).
 
     `direction` and `cluster_angle_deg` belong to the largest cluster, `crack_angle_deg`
     to all breaks (diffuse damage over a slender specimen biases the latter to its long
@@ -402,7 +414,7 @@ def fracture_state(*, bond_area, x, y, area, mode, i, j, px, py, r, box=None,
     ii, jj = _indices("i", i, n, len(pxa)), _indices("j", j, n, len(pxa))
     b = box_of(box if box is not None else
                (np.min(pxa - ra), np.min(pya - ra), np.max(pxa + ra), np.max(pya + ra)))
-    pen = penetration(ii, jj, pxa, pya, ra, b, a, tol=tol)
+    pen = penetration(ii, jj, pxa, pya, ra, b, a, tol=tol, links=links)
     cluster = crack_direction(xs[pen.members], ys[pen.members], a[pen.members])
     allb = crack_direction(xs, ys, a)
     nx, ny = bond_normals(ii, jj, pxa, pya)
@@ -444,4 +456,5 @@ def fracture_state_of(sim, box=None, **kwargs) -> dict:
     rec = sim.breaks()
     return fracture_state(bond_area=sim.bonds.area, x=rec.x, y=rec.y, area=rec.area,
                           mode=rec.mode, i=sim.bonds.i[rec.bond], j=sim.bonds.j[rec.bond],
-                          px=sim.q[0], py=sim.q[1], r=sim.r, box=box, **kwargs)
+                          px=sim.q[0], py=sim.q[1], r=sim.r, box=box,
+                          links=(sim.bonds.i, sim.bonds.j), **kwargs)

@@ -269,3 +269,21 @@ def test_plots_write_pngs(tmp_path):
     with pytest.raises(InputError, match="stress has length"):
         fracture_plots.stress_strain_degree(tmp_path / "bad.png", e, e[:-1], d)
     assert not (tmp_path / "bad.png").exists()
+
+
+def test_ladder_crack_is_one_cluster_with_links():
+    """A crack between two rows of discs breaks the rungs; rungs share no particle, so
+    only the links (the rows' own intact bonds) join them into one through-going crack."""
+    from dem.indices import crack_clusters, penetration
+
+    n = 20
+    x = np.concatenate([np.arange(n), np.arange(n)]) * 1.0 + 0.5
+    y = np.concatenate([np.zeros(n), np.ones(n)]) + 0.5
+    r = np.full(2 * n, 0.5)
+    rungs_i, rungs_j = np.arange(n), np.arange(n) + n
+    rows = (np.concatenate([np.arange(n - 1), np.arange(n, 2 * n - 1)]),
+            np.concatenate([np.arange(1, n), np.arange(n + 1, 2 * n)]))
+    assert crack_clusters(rungs_i, rungs_j).max() == n - 1  # every rung alone
+    assert crack_clusters(rungs_i, rungs_j, links=rows).max() == 0  # one crack
+    pen = penetration(rungs_i, rungs_j, x, y, r, (0.0, 0.0, float(n), 2.0), links=rows)
+    assert pen.through_going[0] and pen.penetration[0] == pytest.approx(1.0)
