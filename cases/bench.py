@@ -7,26 +7,13 @@ bottom rows fixed, top rows pushed down at 1 m/s (the peers' benchmark scene,
 """
 from __future__ import annotations
 
-import math
 import time
 
-import numpy as np
-
 from brittle import checks
+from cases.ucs import UCS_PARTICLES, UCS_RMAX, ucs_pack
 from dem.bonds import baseline_stiffness, install_bonds
 from dem.material import Material
-from dem.packing import random_packing
 from dem.simulation import Simulation
-
-UCS_PARTICLES = 13097
-UCS_WIDTH, UCS_HEIGHT = 0.05, 0.10
-UCS_RMIN, UCS_RMAX = 0.228e-3, 0.422e-3
-
-
-def ucs_pack(n: int = UCS_PARTICLES, seed: int = 1):
-    """The uniaxial pack with n discs at the paper's packing density."""
-    s = math.sqrt(n / UCS_PARTICLES)
-    return random_packing(n, UCS_WIDTH * s, UCS_HEIGHT * s, rmin=UCS_RMIN, rmax=UCS_RMAX, seed=seed)
 
 
 def loaded_scene(pack, material=Material(E=30e9, nu=0.22), contacts=True):

@@ -235,15 +235,24 @@ def add_parser(sub):
     p.add_argument("--local-damping", type=float, default=0.7, help="Cundall coefficient (default %(default)g)")
     p.add_argument("--platen-friction", type=float, default=0.3, help="steel platens: interface mu")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--check-rate", action="store_true",
+                   help="run again at half the strain rate and report the change of the peak stress")
     p.add_argument("--out", default="results/ucs")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 
 
 def run(args) -> dict:
-    res = run_ucs(particles=args.particles, platens=args.platens, strain_rate=args.strain_rate,
-                  strain_limit=args.strain_limit, seed=args.seed, out=args.out,
-                  local_damping=args.local_damping, platen_friction=args.platen_friction)
+    kw = dict(particles=args.particles, platens=args.platens, strain_limit=args.strain_limit, seed=args.seed,
+              local_damping=args.local_damping, platen_friction=args.platen_friction)
+    res = run_ucs(strain_rate=args.strain_rate, out=args.out, **kw)
+    if args.check_rate:
+        half = run_ucs(strain_rate=0.5 * args.strain_rate, **kw)
+        res["rate_check"] = {"strain_rate": 0.5 * args.strain_rate, "peak_stress": half["peak_stress"],
+                             "strain_at_peak": half["strain_at_peak"],
+                             "peak_change": half["peak_stress"] / res["peak_stress"] - 1.0,
+                             "wall_time": half["wall_time"]}
+        write_json(Path(args.out) / "ucs.json", res)
     if not args.json:
         for k in ("particles", "peak_stress", "strain_at_peak", "youngs_modulus", "poisson_ratio", "report_strain",
                   "fracture_degree", "crack_angle_deg", "through_going", "energy_residual", "wall_time"):
