@@ -380,6 +380,17 @@ METHODS = ("uniform", "grid-jitter")
 WALLS = ("hard", "soft")
 
 
+def morton_order(x, y, cell) -> np.ndarray:
+    """Permutation that visits the discs cell by cell along a Z-order (Morton) curve, so
+    that neighbours in space are near in memory (cache locality of the pair loops)."""
+    ix = ((x - x.min()) / cell).astype(np.int64)
+    iy = ((y - y.min()) / cell).astype(np.int64)
+    key = np.zeros(len(x), dtype=np.int64)
+    for bit in range(21):
+        key |= ((ix >> bit) & 1) << (2 * bit) | ((iy >> bit) & 1) << (2 * bit + 1)
+    return np.argsort(key, kind="stable")
+
+
 def random_packing(
     n,
     width,
@@ -397,7 +408,8 @@ def random_packing(
     tol=1e-4,
     skin=1.0,
 ) -> Packing:
-    """Random packing of n discs in [0, W]×[0, H], relaxed by overlap removal.
+    """Random packing of n discs in [0, W]×[0, H], relaxed by overlap removal, numbered
+    along a Morton curve (morton_order) for cache locality.
 
     Radii: ``radius`` (mean) with ``std`` (uniform law, see ``sample_radii``),
     or explicit ``radii``, or uniform on [``rmin``, ``rmax``].
@@ -450,7 +462,8 @@ def random_packing(
     o = np.lexsort((x, np.floor(y / (2.0 * r.max()))))  # strip order: neighbours close in memory
     x, y, r = x[o], y[o], r[o]
     used, fmax, energy = relax_kernel(x, y, r, width, height, walls == "hard", iterations, tol, skin)
-    p = Packing(x, y, r, width, height)
+    order = morton_order(x, y, 2.0 * r.max())
+    p = Packing(x[order], y[order], r[order], width, height)
     ov = p.overlap_stats()
     p.info = {
         "generator": "random_packing",
