@@ -10,12 +10,14 @@ stresses reported as positive numbers in compression; energies in J (J/m for t =
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from brittle import checks
+from brittle.atomic import atomic_path
 from coupling import interface as itf
 from coupling.loop import P_STRAIN, coupled_advance
 from coupling.platens import PlatenSpec, build_platens
@@ -222,12 +224,14 @@ class CoupledRun:
         K = K + sp.coo_matrix((vals, (rows, cols)), shape=(N, N)).tocsr()
         return K, np.concatenate([mass, pl.m[:2].T.ravel()])
 
-    def _interface_operators(self, n3):
+    def _interface_operators(self, n3, reference=False):
         """Rows B_n, B_t (m x 7) and DOF maps of the linearised interface springs:
-        delta = (u_p - u_e).n, slip = (u_p - u_e).t - r_p th_p, u_e = (1-s) u_a + s u_b."""
+        delta = (u_p - u_e).n, slip = (u_p - u_e).t - r_p th_p, u_e = (1-s) u_a + s u_b,
+        at the current configuration (or the reference one)."""
         pl, it = self.pl, self.iface
-        a, b, s, nx, ny, _ = itf.contact_frames(self.dem.q, it["p"], it["face"], pl.face_start, pl.face_sign,
-                                               pl.fX0, pl.fowner, pl.q, pl.q0)
+        q, pq = (self.dem.q0, pl.q0) if reference else (self.dem.q, pl.q)
+        a, b, s, nx, ny, _ = itf.contact_frames(q, it["p"], it["face"], pl.face_start, pl.face_sign,
+                                               pl.fX0, pl.fowner, pq, pl.q0)
         p = it["p"]
         oa, ob = pl.fowner[a], pl.fowner[b]
         tx, ty = -ny, nx
@@ -238,8 +242,8 @@ class CoupledRun:
                         axis=1)
         return Bn, Bt, dofs
 
-    def _interface_triplets(self, n3):
-        Bn, Bt, dofs = self._interface_operators(n3)
+    def _interface_triplets(self, n3, reference=False):
+        Bn, Bt, dofs = self._interface_operators(n3, reference)
         it = self.iface
         ks = it["ks"] * (it["kind"] != itf.FRICTIONLESS)
         vals = it["kn"][:, None, None] * Bn[:, :, None] * Bn[:, None, :] + ks[:, None, None] * Bt[:, :, None] * Bt[:, None, :]
@@ -306,44 +310,60 @@ class CoupledRun:
                  it["kn"], it["ks"], it["kind"])
             done, status = coupled_advance(
                 n, sim.step_count, self.dt, self.ramp_steps, P, BC, sim.gravity[0], sim.gravity[1],
-                sim.local_damping, sim.viscous_damping, sim.drift_limit, B, C, FR, sim.material.mu, EV,
+                sim.local_damping, sim.viscous_damping, sim.drift_limit, self._energy_now(), B, C, FR,
+                sim.material.mu, EV,
                 sim.ledger, sim.diag, sim.r, PP, PBC, pl.q0, pl.fext0, pl.K_arrays, pl.dynamic,
                 pl.ledger, pl.diag, I, self.mu_i, self.iout)
             sim.step_count += done
             sim.time += done * self.dt
             nsteps -= done
             rebuilds = sim.rebuilds
-            sim.after_chunk(status)
+            sim.after_chunk(status)  # raises on NOT_FINITE / BLOWUP with the diagnosis
             if sim.rebuilds != rebuilds:
                 self.iface = self._interface_contacts(sim.skin, self.iface)
                 self._qs_solver = None
             if not pl.dynamic:
-                self._solve_platens_quasi_static()
+                self._solve_platens_quasi_static(done)
 
-    def _solve_platens_quasi_static(self):
+    def _energy_now(self) -> float:
+        """Stored plus kinetic energy now [J] (the watchdog's base)."""
+        pl = self.pl
+        return (self.dem.energy_now() + float(self.iout[itf.U_IFACE]) + float(pl.ledger[P_STRAIN])
+                + 0.5 * float(np.sum(pl.m[:2] * pl.v[:2] ** 2)))
+
+    def _solve_platens_quasi_static(self, nsteps):
         """Platens in equilibrium with the current particle positions: one Newton step
         (K_p + K_i) du = f_load + f_interface - K_p u with K_i the interface springs'
-        platen block (a plain staggered update with massless platens is unstable). The
-        load's work is the trapezoid over the change of u; strain energy 1/2 u.K_p u."""
+        platen block (a plain staggered update with massless platens is unstable); driven
+        DOFs move by ramp * v * dt per step. The work of the load and of the supports'
+        reactions is the trapezoid over the change of u; strain energy 1/2 u.K_p u."""
         pl = self.pl
         n3 = 3 * self.dem.n
-        if self._qs_solver is None:
-            free = np.flatnonzero(~pl.fixed[:2].T.ravel())
-            rows, cols, vals = self._interface_triplets(n3)
+        fixed = pl.fixed[:2].T.ravel()
+        if self._qs_solver is None:  # at the reference geometry: the same whenever it is built
+            rows, cols, vals = self._interface_triplets(n3, reference=True)
             keep = (rows >= n3) & (cols >= n3)
             Ki = sp.coo_matrix((vals[keep], (rows[keep] - n3, cols[keep] - n3)), shape=pl.K.shape).tocsr()
-            self._qs_free = free
-            self._qs_solver = spla.splu((pl.K + Ki)[free][:, free].tocsc())
+            A = (pl.K + Ki).tocsr()
+            self._qs_free, self._qs_fixed = np.flatnonzero(~fixed), np.flatnonzero(fixed)
+            self._qs_A_fp = A[self._qs_free][:, self._qs_fixed]
+            self._qs_solver = spla.splu(A[self._qs_free][:, self._qs_free].tocsc())
+        free, held = self._qs_free, self._qs_fixed
         ramp = kr.ramp_factor(self.dem.step_count - 1, self.ramp_steps)
+        f_if = pl.f[:2].T.ravel()
         fl = ramp * pl.fext0[:2].T.ravel()
         u_old = pl.displacement[:2].T.ravel()
-        rhs = pl.f[:2].T.ravel() + fl - pl.K @ u_old
-        u = u_old.copy()
-        u[self._qs_free] += self._qs_solver.solve(rhs[self._qs_free])
-        pl.ledger[kr.W_EXT] += 0.5 * float((self._platen_load_prev + fl) @ (u - u_old))
-        self._platen_load_prev = fl
+        du = np.zeros_like(u_old)
+        du[held] = ramp * pl.vpres[:2].T.ravel()[held] * self.dt * nsteps
+        rhs = f_if + fl - pl.K @ u_old
+        du[free] = self._qs_solver.solve(rhs[free] - self._qs_A_fp @ du[held])
+        u = u_old + du
+        F = fl.copy()  # external force on the platen DOFs: the load, and the reactions
+        F[held] = (pl.K @ u)[held] - f_if[held] - fl[held]
+        pl.ledger[kr.W_EXT] += 0.5 * float((self._platen_load_prev + F) @ du)
+        self._platen_load_prev = F
         pl.q[:2] = pl.q0[:2] + u.reshape(-1, 2).T
-        pl.v[:2] = ((u - u_old) / (self.dt * self.scene.quasi_static_every)).reshape(-1, 2).T
+        pl.v[:2] = (du / (self.dt * nsteps)).reshape(-1, 2).T
         pl.ledger[P_STRAIN] = 0.5 * float(u @ (pl.K @ u))
 
     def run(self, steps=None, *, until=None, record_every=0, callback=None, progress=None):
@@ -403,6 +423,36 @@ class CoupledRun:
                                   f"max_steps={max_steps}; raise max_steps or tol")
         finally:
             sim.local_damping = saved
+
+    # ----- checkpoints --------------------------------------------------------
+    PLATEN_STATE = ("q", "v", "f", "fr", "fext", "vpres", "fb_prev", "dx_prev", "ledger", "diag")
+
+    def save_checkpoint(self, path) -> Path:
+        """All evolving state (particles, bonds, contacts, breaks, platens, interface) to an
+        .npz written atomically; load_checkpoint() on a run built from the same Scene
+        continues bit for bit (the kernels are serial)."""
+        d = {f"dem_{k}": v for k, v in self.dem.state().items()}
+        d["iout"] = self.iout
+        if self.pl is not None:
+            d.update({f"platen_{k}": getattr(self.pl, k) for k in self.PLATEN_STATE})
+            d.update({f"iface_{k}": v for k, v in self.iface.items()})
+            d["platen_load_prev"] = self._platen_load_prev
+        with atomic_path(path, suffix=".npz") as tmp:
+            np.savez(tmp, **d)
+        return Path(path)
+
+    def load_checkpoint(self, path) -> None:
+        with np.load(path) as z:
+            d = {k: z[k] for k in z.files}
+        self.dem.load_state({k[4:]: v for k, v in d.items() if k.startswith("dem_")})
+        self.iout[:] = d["iout"]
+        if self.pl is not None:
+            for k in self.PLATEN_STATE:
+                getattr(self.pl, k)[...] = d[f"platen_{k}"]
+            self.iface = {k[6:]: v for k, v in d.items() if k.startswith("iface_")}
+            self._platen_load_prev = d["platen_load_prev"]
+            self._qs_solver = None
+        self.dt = self.dem.dt
 
     # ----- results ------------------------------------------------------------
     def energy(self) -> dict:

@@ -17,10 +17,10 @@ import numpy as np
 from numba import njit
 
 from dem.fracture import correct_breaks, drain_bank, release_consistency, softening_update
-from dem.layout import (BANK, D_DAMP, D_FRAC, D_FRIC, DIAG_SIZE, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED,  # noqa: F401
-                        EV_STORED, EV_X, EV_Y, FAST, KINETIC, LEDGER_SIZE, MAX_DRIFT, N_FREE, N_PAIRS,
-                        NOT_FINITE, OK, REBUILD, SOFTENING, SUM_PAIR_FORCE, SUM_UNBALANCED, U_BOND,
-                        U_CONTACT, W_EXT)
+from dem.layout import (BANK, BLOWUP, BLOWUP_FACTOR, D_DAMP, D_FRAC, D_FRIC, DIAG_SIZE,  # noqa: F401
+                        ENERGY_FLOOR, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED, EV_STORED, EV_X, EV_Y,
+                        FAST, KINETIC, LEDGER_SIZE, MAX_DRIFT, N_FREE, N_PAIRS, NOT_FINITE, OK, REBUILD,
+                        SOFTENING, SUM_PAIR_FORCE, SUM_UNBALANCED, U_BOND, U_CONTACT, W_EXT)
 
 
 @njit(inline="always", **FAST)
@@ -305,9 +305,14 @@ def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, 
 
 
 @njit(**FAST)
-def step_status(ledger, diag, drift_limit):
-    if not np.isfinite(ledger[KINETIC]):
+def step_status(kinetic, work, base, diag, drift_limit):
+    """NOT_FINITE, BLOWUP (kinetic energy above BLOWUP_FACTOR x (boundary work + the
+    energy at the start of the call `base`): energy is being created), REBUILD (the
+    drift bound exceeds drift_limit: the contact list may be stale) or OK."""
+    if not np.isfinite(kinetic):
         return NOT_FINITE
+    if kinetic > BLOWUP_FACTOR * (abs(work) + base) + ENERGY_FLOOR:
+        return BLOWUP
     if diag[MAX_DRIFT] > drift_limit:
         return REBUILD
     return OK
@@ -315,16 +320,15 @@ def step_status(ledger, diag, drift_limit):
 
 @njit(**FAST)
 def advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
-            drift_limit, B, C, FR, mu, EV, ledger, diag):
-    """Run up to nsteps explicit steps. Returns (steps done, status): status REBUILD when
-    the drift bound diag[MAX_DRIFT] exceeds drift_limit (the contact list may be stale),
-    NOT_FINITE when the kinetic energy is no longer finite."""
+            drift_limit, base, B, C, FR, mu, EV, ledger, diag):
+    """Run up to nsteps explicit steps. Returns (steps done, status), the status of
+    step_status when it is not OK (base: the total energy at the start of the call)."""
     for s in range(nsteps):
         step = step0 + s
         k0 = pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag)
         update_step(k0, ramp_factor(step, ramp_steps), dt, P, BC, gx, gy, local_damping,
                     viscous_damping, B, FR, EV, ledger, diag)
-        status = step_status(ledger, diag, drift_limit)
+        status = step_status(ledger[KINETIC], ledger[W_EXT], base, diag, drift_limit)
         if status != OK:
             return s + 1, status
     return nsteps, OK

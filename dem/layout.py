@@ -10,7 +10,10 @@ LEDGER_SIZE = 8
 SUM_UNBALANCED, N_FREE, SUM_PAIR_FORCE, N_PAIRS, MAX_DRIFT = range(5)
 DIAG_SIZE = 5
 # status codes of the stepping loops
-OK, REBUILD, NOT_FINITE = 0, 1, 2
+OK, REBUILD, NOT_FINITE, BLOWUP = 0, 1, 2, 3
+# watchdog: kinetic energy may not exceed BLOWUP_FACTOR * (boundary work + initial energy)
+# + ENERGY_FLOOR (energy conservation allows at most 1x)
+BLOWUP_FACTOR, ENERGY_FLOOR = 10.0, 1e-20
 # break-event columns: ev_int = (bond, step, mode); ev_flt = (stored energy, x, y,
 # released energy, released force on i: fx, fy, released moments on i and j)
 EV_STORED, EV_X, EV_Y, EV_RELEASED, EV_FX, EV_FY, EV_MI, EV_MJ = range(8)

@@ -276,17 +276,22 @@ class Simulation:
             P, BC, B, C, FR, EV = self.kernel_args()
             done, status = kr.advance(
                 nsteps, self.step_count, self.dt, self.ramp_steps, P, BC, self.gravity[0], self.gravity[1],
-                self.local_damping, self.viscous_damping, self.drift_limit, B, C, FR, self.material.mu, EV,
+                self.local_damping, self.viscous_damping, self.drift_limit, self.energy_now(), B, C, FR,
+                self.material.mu, EV,
                 self.ledger, self.diag)
             self.step_count += done
             self.time += done * self.dt
             nsteps -= done
             self.after_chunk(status)
 
+    def energy_now(self) -> float:
+        """Stored plus kinetic energy now [J], velocities as set (the watchdog's base)."""
+        return float(self.ledger[kr.U_BOND] + self.ledger[kr.U_CONTACT] + 0.5 * np.sum(self.m * self.v ** 2))
+
     def after_chunk(self, status):
         """Act on a kernel status: diagnose a blow-up, rebuild a stale contact list."""
-        if status == kr.NOT_FINITE:
-            raise SimulationError(self.diagnose())
+        if status in (kr.NOT_FINITE, kr.BLOWUP):
+            raise SimulationError(self.diagnose(status))
         if status == kr.REBUILD:
             # the drift bound was reached: rebuild only if a particle really drifted that far
             drift = np.abs(self.q[:2] - self.q_ref[:2]).max()
@@ -295,16 +300,57 @@ class Simulation:
             else:
                 self.diag[kr.MAX_DRIFT] = drift
 
-    def diagnose(self) -> str:
+    def diagnose(self, status=kr.NOT_FINITE) -> str:
         """Name the step, the fastest (or non-finite) particle and the likely cause."""
         speed = np.hypot(self.v[0], self.v[1])
         bad = ~np.isfinite(speed) | ~np.isfinite(self.q[0]) | ~np.isfinite(self.q[1])
         p = int(np.flatnonzero(bad)[0]) if bad.any() else int(np.nanargmax(speed))
-        return (f"unstable at step {self.step_count} (t = {self.time:.4g} s): particle {p} "
-                f"at ({self.q0[0, p]:.4g}, {self.q0[1, p]:.4g}) m has a non-finite or runaway velocity. "
-                f"dt = {self.dt:.4g} s vs dt_crit = {self.dt_crit:.4g} s; if dt is close to the limit reduce "
-                f"the safety factor, otherwise check for large initial overlaps of unbonded pairs or "
-                f"stiffness much larger than the bonds' (contact_stiffness_factor, platens)")
+        what = ("non-finite velocities" if status == kr.NOT_FINITE else
+                f"kinetic energy {self.ledger[kr.KINETIC]:.3g} J above {kr.BLOWUP_FACTOR:g} x the energy put in "
+                f"({abs(self.ledger[kr.W_EXT]):.3g} J of boundary work): energy is being created")
+        c = self.contact_arrays
+        overlap = 0.0
+        if c["i"].size:
+            d = np.hypot(self.q[0, c["j"]] - self.q[0, c["i"]], self.q[1, c["j"]] - self.q[1, c["i"]])
+            overlap = float(np.max((c["L0"] - d) / np.minimum(self.r[c["i"]], self.r[c["j"]]), initial=0.0))
+        if self.dt > 0.9 * self.dt_crit:
+            cause = f"dt = {self.dt:.4g} s is {self.dt / self.dt_crit:.2f} x dt_crit = {self.dt_crit:.4g} s: lower the safety factor"
+        elif overlap > 0.5:
+            cause = (f"an unbonded pair overlaps by {overlap:.2f} radii: separate the particles or bond them "
+                     "(raise the gap tolerance)")
+        else:
+            cause = (f"dt = {self.dt:.4g} s vs dt_crit = {self.dt_crit:.4g} s at set-up; a stiffness added later "
+                     "(contacts, platens, calibration factor) may have lowered the limit: lower the safety factor")
+        return (f"unstable at step {self.step_count} (t = {self.time:.4g} s): {what}; particle {p} at "
+                f"({self.q[0, p]:.4g}, {self.q[1, p]:.4g}) m is the fastest. Likely cause: {cause}")
+
+    # ----- checkpoints --------------------------------------------------------
+    STATE = ("q", "v", "f", "f_released", "fext", "fixed", "vpres", "fb_prev", "dx_prev", "ledger", "diag",
+             "ev_int", "ev_flt", "ev_count", "owed", "q_ref")
+    BOND_STATE = ("kn", "ks", "us", "state", "w", "sigma_t", "cohesion", "tan_phi", "gf")
+
+    def state(self) -> dict:
+        """Every array and counter that evolves: with the same set-up, load_state() of it
+        continues the run bit for bit."""
+        d = {k: getattr(self, k).copy() for k in self.STATE}
+        d.update({f"bond_{k}": getattr(self.bonds, k).copy() for k in self.BOND_STATE})
+        d.update({f"contact_{k}": v.copy() for k, v in self.contact_arrays.items()})
+        d.update(step_count=self.step_count, time=self.time, dt=self.dt, rebuilds=self.rebuilds,
+                 ramp_steps=self.ramp_steps, local_damping=self.local_damping)
+        return d
+
+    def load_state(self, d: dict) -> None:
+        for k in self.STATE + tuple(f"bond_{k}" for k in self.BOND_STATE):
+            current = getattr(self, k) if not k.startswith("bond_") else getattr(self.bonds, k[5:])
+            if np.shape(d[k]) != current.shape:
+                raise checks.InputError(f"checkpoint array {k} has shape {np.shape(d[k])}, the run has "
+                                        f"{current.shape}: it belongs to another scene")
+            current[...] = d[k]
+        self.contact_arrays = {k[8:]: np.array(d[k]) for k in d if k.startswith("contact_")}
+        self.step_count, self.time = int(d["step_count"]), float(d["time"])
+        self.rebuilds, self.ramp_steps = int(d["rebuilds"]), int(d["ramp_steps"])
+        self.local_damping = float(d["local_damping"])
+        self.dt = float(d["dt"])
 
     # ----- results ------------------------------------------------------------
     def energy(self) -> dict:
