@@ -18,7 +18,10 @@ from brittle.checks import InputError
 SUBCOMMANDS = {
     "reference": "cases.reference",
     "bench": "cases.bench",
+    "calibrate": "cases.calibrate",
     "ucs": "cases.ucs",
+    "run": "cases.run_scene",
+    "gf": "cases.gf",
 }
 
 

@@ -64,6 +64,9 @@ class Scene:
     quasi_static_every: int = 1          # steps between re-solves of 'fe-static' platens
     faces: tuple | None = None           # y of the bottom and top platen faces (default: the
                                          # specimen's extent, min(y - r) and max(y + r))
+    bond_model: str = "brittle"          # or 'softening' (dem.fracture)
+    fracture_correction: bool = False    # the paper's kinetic-energy correction to G_f
+    gravity: tuple = (0.0, 0.0)          # m/s^2
 
     def __post_init__(self):
         checks.choice("stiffness", self.stiffness, STIFFNESS_RULES)
@@ -101,7 +104,8 @@ class CoupledRun:
             np.isfinite(mat.tensile_strength) or np.isfinite(mat.cohesion))
         self.dem = Simulation(p.x, p.y, p.r, bonds, mat, contacts=contacts, skin=scene.skin,
                               local_damping=scene.local_damping, viscous_damping=scene.viscous_damping,
-                              safety=1.0)
+                              safety=1.0, bond_model=scene.bond_model,
+                              fracture_correction=scene.fracture_correction, gravity=scene.gravity)
         load = scene.loading
         self.load = ("pressure", load.value) if isinstance(load, Pressure) else ("velocity", load.value)
         self.ramp_steps = checks.positive_int("ramp_steps", load.ramp_steps, minimum=0)

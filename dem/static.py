@@ -56,8 +56,9 @@ def solve_supported(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, *, rtol: f
 
     DOFs without stiffness (e.g. rotations when ks = 0, unbonded particles) carry no
     energy and are held at zero. If the rest is singular or nearly so (mechanisms: the
-    plain solve leaves a residual above rtol) it is regularised by 1e-12 mean(diag K);
-    a load that drives a mechanism still leaves a residual and is refused.
+    plain solve leaves a residual above rtol) it is regularised by 1e-12 mean(diag K)
+    and the solution refined against the plain K; a load that drives a mechanism still
+    leaves a residual and is refused.
     Returns u (with zeros on fixed DOFs) and the reactions r = K u - f on fixed DOFs.
     """
     K = sp.csr_matrix(K)
@@ -83,9 +84,12 @@ def solve_supported(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, *, rtol: f
         rel, res = residual(uf)
     except RuntimeError:  # exactly singular
         rel = np.inf
-    if rel > rtol:  # singular or nearly so (mechanisms): regularise
+    if rel > rtol:  # singular or nearly so (mechanisms): regularise, then refine
         eps = 1e-12 * Kff.diagonal().mean()
-        uf = spla.splu((Kff + eps * sp.identity(free.size, format="csc")).tocsc(), permc_spec="COLAMD").solve(ff)
+        lu = spla.splu((Kff + eps * sp.identity(free.size, format="csc")).tocsc(), permc_spec="COLAMD")
+        uf = lu.solve(ff)
+        for _ in range(3):  # iterative refinement removes the regularisation error eps*u
+            uf = uf - lu.solve(Kff @ uf - ff)
         rel, res = residual(uf)
     if rel > rtol:
         worst = free[np.argmax(np.abs(res))] if res is not None else free[0]

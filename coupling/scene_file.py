@@ -1,0 +1,145 @@
+"""Scene files (TOML): what a run contains, checked key by key before anything is built.
+
+Every value is SI (Pa, m, kg/m^3, m/s, degrees for angles). An unknown section or key,
+a value of the wrong type, or a value outside its physical range (which is how a value
+in the wrong unit shows, e.g. E = 30 meant as GPa) is refused with the key, the value
+and the allowed range. Example (all sections optional but [packing]):
+
+    [packing]            # a file (npz or csv of x, y, r), or a generator
+    generator = "random" # random | hex | square
+    n = 6000
+    width = 0.1
+    height = 0.1
+    radius = 0.728e-3
+    [material]
+    E = 30e9
+    nu = 0.3
+    [platens]
+    model = "fe-static"  # fe-static | fe-dynamic | rigid | none
+    [loading]
+    type = "pressure"    # pressure | velocity
+    value = 1e6
+    [run]
+    mode = "static"      # static | relax | dynamic
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+from brittle.checks import InputError
+from coupling.platens import PlatenSpec
+from coupling.scene import Pressure, Scene, Velocity
+from dem.material import Material
+from dem.packing import Packing, hex_lattice, random_packing, square_lattice
+
+INF = math.inf
+# section -> key -> (type, low, high, unit or the allowed choices)
+SCHEMA = {
+    "packing": {"file": (str, None, None, "path"), "generator": (str, None, None, ("random", "hex", "square")),
+                "n": (int, 1, 5_000_000, ""), "width": (float, 1e-5, 100.0, "m"), "height": (float, 1e-5, 100.0, "m"),
+                "radius": (float, 1e-7, 1.0, "m"), "std": (float, 0.0, 1.0, "m"), "seed": (int, 0, 2**32 - 1, ""),
+                "method": (str, None, None, ("uniform", "grid-jitter"))},
+    "material": {"E": (float, 1e6, 1e13, "Pa"), "nu": (float, -0.99, 0.499, ""), "rho": (float, 1.0, 1e5, "kg/m^3"),
+                 "thickness": (float, 1e-6, 100.0, "m"), "tensile_strength": (float, 1e-3, INF, "Pa"),
+                 "cohesion": (float, 1e-3, INF, "Pa"), "friction_angle": (float, 0.0, 89.9, "deg"),
+                 "contact_friction": (float, 0.0, 10.0, ""), "fracture_energy": (float, 0.0, 1e7, "J/m^2")},
+    "bonds": {"stiffness": (str, None, None, ("baseline", "coordination")), "calibration": (float, 1e-6, 1e6, ""),
+              "gap": (float, -1.0, 1.0, "m"), "model": (str, None, None, ("brittle", "softening")),
+              "fracture_correction": (bool, None, None, "")},
+    "platens": {"model": (str, None, None, ("fe-static", "fe-dynamic", "rigid", "none")),
+                "thickness": (float, 1e-5, 10.0, "m"), "E": (float, 1e6, 1e15, "Pa"),
+                "nu": (float, -0.99, 0.499, ""), "rho": (float, 1.0, 1e6, "kg/m^3"),
+                "elements_along_width": (int, 2, 100_000, "")},
+    "interface": {"kind": (str, None, None, ("frictionless", "frictional", "bonded")),
+                  "friction": (float, 0.0, 10.0, "")},
+    "loading": {"type": (str, None, None, ("pressure", "velocity")), "value": (float, -1e10, 1e10, "Pa or m/s"),
+                "ramp_steps": (int, 0, 10**9, "steps")},
+    "run": {"mode": (str, None, None, ("static", "relax", "dynamic")), "steps": (int, 1, 10**10, "steps"),
+            "tol": (float, 1e-14, 1.0, ""), "local_damping": (float, 0.0, 0.99, ""),
+            "viscous_damping": (float, 0.0, 1e9, "1/s"), "safety": (float, 1e-3, 1.0, ""),
+            "record_every": (int, 1, 10**9, "steps"), "contacts": (bool, None, None, ""),
+            "gravity_y": (float, -1e4, 1e4, "m/s^2")},
+}
+
+
+def _check(section, key, value, where):
+    typ, lo, hi, unit = SCHEMA[section][key]
+    name = f"{where}: [{section}] {key}"
+    if typ is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if not isinstance(value, typ) or (typ is int and isinstance(value, bool)):
+        raise InputError(f"{name}={value!r} must be a {typ.__name__}" + (f" in {unit}" if isinstance(unit, str) and unit else ""))
+    if isinstance(unit, tuple):
+        if value not in unit:
+            raise InputError(f"{name}={value!r} is not one of {', '.join(map(repr, unit))}")
+    elif lo is not None and not (lo <= value <= hi):
+        raise InputError(f"{name}={value!r} is outside the allowed range [{lo:g}, {hi:g}] {unit}".rstrip()
+                         + (" (values are SI: Pa, m, m/s)" if unit else ""))
+    return value
+
+
+def read(path) -> dict:
+    """The checked contents of a scene file (sections -> key -> value)."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"scene file {path} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML: {exc}") from None
+    out = {}
+    for section, table in raw.items():
+        if section not in SCHEMA:
+            raise InputError(f"{path}: unknown section [{section}]; allowed: {', '.join(SCHEMA)}")
+        if not isinstance(table, dict):
+            raise InputError(f"{path}: [{section}] must be a table of keys")
+        for key, value in table.items():
+            if key not in SCHEMA[section]:
+                raise InputError(f"{path}: unknown key [{section}] {key}; allowed: {', '.join(SCHEMA[section])}")
+            out.setdefault(section, {})[key] = _check(section, key, value, path.name)
+    if "packing" not in out:
+        raise InputError(f"{path}: a [packing] section is required")
+    return out
+
+
+def _packing(cfg, base: Path) -> Packing:
+    if "file" in cfg:
+        return Packing.load((base / cfg["file"]) if not Path(cfg["file"]).is_absolute() else cfg["file"])
+    need = [k for k in ("n", "width", "height") if k not in cfg]
+    if need:
+        raise InputError(f"[packing] needs 'file' or a generator with {', '.join(need)}")
+    gen = cfg.get("generator", "random")
+    if gen == "random":
+        if "radius" not in cfg:
+            raise InputError("[packing] generator 'random' needs radius (mean, m)")
+        return random_packing(cfg["n"], cfg["width"], cfg["height"], radius=cfg["radius"], std=cfg.get("std", 0.0),
+                              seed=cfg.get("seed", 0), method=cfg.get("method", "uniform"))
+    lattice = hex_lattice if gen == "hex" else square_lattice
+    return lattice(cfg["n"], cfg["width"], cfg["height"], radius=cfg.get("radius"))
+
+
+def scene_from_file(path) -> tuple[Scene, dict]:
+    """Build the Scene a file declares; returns it with the [run] settings."""
+    cfg = read(path)
+    mat = Material(**cfg.get("material", {}))
+    bonds = cfg.get("bonds", {})
+    pl = dict(cfg.get("platens", {}))
+    model = pl.pop("model", "fe-static")
+    load = cfg.get("loading", {})
+    kind = load.get("type", "pressure")
+    value = load.get("value", 1e6)
+    loading = (Pressure if kind == "pressure" else Velocity)(value, load.get("ramp_steps", 0))
+    run = cfg.get("run", {})
+    iface = cfg.get("interface", {})
+    scene = Scene(_packing(cfg["packing"], Path(path).parent), mat, stiffness=bonds.get("stiffness", "baseline"),
+                  calibration=bonds.get("calibration", 1.0), gap=bonds.get("gap"),
+                  platens=None if model == "none" else PlatenSpec(model=model, **pl),
+                  interface=iface.get("kind", "frictionless"), interface_friction=iface.get("friction"),
+                  loading=loading, local_damping=run.get("local_damping", 0.0),
+                  viscous_damping=run.get("viscous_damping", 0.0), safety=run.get("safety", 0.8),
+                  contacts=run.get("contacts"), bond_model=bonds.get("model", "brittle"),
+                  fracture_correction=bonds.get("fracture_correction", False),
+                  gravity=(0.0, run.get("gravity_y", 0.0)))
+    return scene, run

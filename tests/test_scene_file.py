@@ -1,0 +1,84 @@
+"""Scene files: checked key by key; bad ones are refused with the key and the range."""
+import json
+
+import pytest
+
+from brittle.checks import InputError
+from cases.cli import main
+from coupling.scene_file import read, scene_from_file
+
+GOOD = """
+[packing]
+generator = "random"
+n = 300
+width = 0.02
+height = 0.02
+radius = 0.55e-3
+seed = 2
+[material]
+E = 30e9
+nu = 0.3
+[platens]
+model = "rigid"
+[loading]
+type = "pressure"
+value = 1e6
+[run]
+mode = "static"
+"""
+
+
+def write(tmp_path, text, name="scene.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_good_file_runs_through_the_cli(tmp_path, capsys):
+    path = write(tmp_path, GOOD)
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--json"]) == 0
+    res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert res["reaction_bottom"] == pytest.approx(res["applied_force"], rel=1e-6)
+    assert res["energy_dem"] > 0
+    assert (tmp_path / "out" / "run.json").exists()
+
+
+@pytest.mark.parametrize("edit, message", [
+    (("E = 30e9", "E = 30"), r"\[material\] E=30.0 is outside the allowed range \[1e\+06, 1e\+13\] Pa"),
+    (("E = 30e9", "Ee = 30e9"), r"unknown key \[material\] Ee; allowed: E, nu"),
+    (("[run]", "[runs]"), r"unknown section \[runs\]"),
+    (("nu = 0.3", "nu = 0.5"), r"\[material\] nu=0.5 is outside"),
+    (("radius = 0.55e-3", "radius = 550.0"), r"\[packing\] radius=550.0 is outside the allowed range"),
+    (("n = 300", "n = 300.5"), r"\[packing\] n=300.5 must be a int"),
+    (('model = "rigid"', 'model = "steel"'), r"\[platens\] model='steel' is not one of"),
+    (("value = 1e6", 'value = "1 MPa"'), r"\[loading\] value='1 MPa' must be a float"),
+])
+def test_bad_values_are_refused_with_key_and_range(tmp_path, edit, message):
+    path = write(tmp_path, GOOD.replace(*edit))
+    with pytest.raises(InputError, match=message):
+        read(path)
+
+
+def test_radius_in_mm_by_mistake_does_not_fit_the_box(tmp_path):
+    with pytest.raises(InputError, match="does not fit the box"):
+        scene_from_file(write(tmp_path, GOOD.replace("radius = 0.55e-3", "radius = 0.55")))
+
+
+def test_malformed_toml_and_missing_packing(tmp_path):
+    with pytest.raises(InputError, match="not valid TOML"):
+        read(write(tmp_path, "[packing\nn = 3"))
+    with pytest.raises(InputError, match=r"\[packing\] section is required"):
+        read(write(tmp_path, "[material]\nE = 30e9\n"))
+
+
+def test_malformed_packing_file_is_refused_with_line_number(tmp_path):
+    (tmp_path / "pack.csv").write_text("x,y,r\n0.001,0.001,0.0005\n0.002,oops,0.0005\n")
+    path = write(tmp_path, '[packing]\nfile = "pack.csv"\n')
+    with pytest.raises(InputError, match="line 3"):
+        scene_from_file(path)
+
+
+def test_cli_reports_bad_scene_as_error(tmp_path, capsys):
+    path = write(tmp_path, GOOD.replace("E = 30e9", "E = -1"))
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
+    assert "[material] E=-1.0 is outside" in capsys.readouterr().err
