@@ -22,6 +22,7 @@ SUBCOMMANDS = {
     "ucs": "cases.ucs",
     "run": "cases.run_scene",
     "gf": "cases.gf",
+    "study": "cases.study",
 }
 
 

@@ -38,3 +38,16 @@ def isotropic_moduli(stress, strain):
     M = np.array([[sxx, -syy], [syy, -sxx]])
     inv_e, nu_over_e = np.linalg.solve(M, [exx, eyy])
     return 1.0 / inv_e, nu_over_e / inv_e
+
+
+def hex_interior_window(p, margin=0.25):
+    """Interior rectangle (xl, xh, yl, yh) of a hex_lattice packing: whole lattice periods
+    (a in x, two rows in y) with bounds between the grid of bond midpoints, so that it
+    holds exactly 3 bonds per cell area sqrt(3)/2 a^2; `margin` of the columns and rows
+    is left out on each side (the free edges' boundary layer)."""
+    a, pitch = p.info["spacing"], p.info["row_pitch"]
+    nc, nr = p.info["columns"], p.info["rows"]
+    kx, ky = int(margin * nc), int(margin * nr)
+    xl = p.x.min() + kx * a + a / 8
+    yl = p.y.min() + ky * pitch + pitch / 4
+    return xl, xl + (nc - 2 * kx - 1) * a, yl, yl + 2 * ((nr - 2 * ky) // 2 - 1) * pitch

@@ -6,7 +6,7 @@ import pytest
 
 from coupling.platens import PlatenSpec
 from dem import static
-from dem.measure import affine_strain
+from dem.measure import affine_strain, hex_interior_window
 from coupling.scene import Pressure, Scene, Velocity, calibration_scene
 from dem.material import Material
 from dem.packing import Packing, hex_lattice, random_packing
@@ -91,11 +91,8 @@ def test_hex_specimen_between_frictionless_platens_matches_lattice():
     b = run.dem.bonds
     kn, ks = b.kn[0], b.ks[0]
     e, _, _ = static.pair_energies(u.T.ravel(), p.x, p.y, b.i, b.j, b.ratio_i, b.kn, b.ks)
-    nc, nr, pitch = p.info["columns"], p.info["rows"], p.info["row_pitch"]
-    kx, ky = nc // 4, nr // 4
-    xl = p.x.min() + kx * a + a / 8
-    yl = p.y.min() + ky * pitch + pitch / 4
-    xh, yh = xl + (nc - 2 * kx - 1) * a, yl + 2 * ((nr - 2 * ky) // 2 - 1) * pitch
+    nc = p.info["columns"]
+    xl, xh, yl, yh = hex_interior_window(p)
     inside = lambda x, y: (x > xl) & (x < xh) & (y > yl) & (y < yh)  # noqa: E731
     inner = inside(p.x, p.y)
     eps = affine_strain(p.x[inner], p.y[inner], u[0, inner], u[1, inner])

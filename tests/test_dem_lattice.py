@@ -7,7 +7,7 @@ import pytest
 from dem import static
 from dem.bonds import install_bonds
 from dem.material import Material
-from dem.measure import affine_strain, isotropic_moduli, virial_stress
+from dem.measure import affine_strain, hex_interior_window, isotropic_moduli, virial_stress
 from dem.packing import hex_lattice
 from dem.simulation import Simulation
 
@@ -37,17 +37,6 @@ def closed_form(ratio):
     return 2 * math.sqrt(3) * kn * (kn + ks) / (3 * kn + ks), (kn - ks) / (3 * kn + ks)
 
 
-def interior_window(p, margin=0.25):
-    """Rectangle over whole lattice periods (a in x, two rows in y), its bounds between
-    the grid of bond midpoints, so that it holds exactly 3 bonds per cell area."""
-    a, pitch = p.info["spacing"], p.info["row_pitch"]
-    nc, nr = p.info["columns"], p.info["rows"]
-    kx, ky = int(margin * nc), int(margin * nr)
-    xl = p.x.min() + kx * a + a / 8
-    yl = p.y.min() + ky * pitch + pitch / 4
-    return xl, xl + (nc - 2 * kx - 1) * a, yl, yl + 2 * ((nr - 2 * ky) // 2 - 1) * pitch
-
-
 @pytest.mark.parametrize("ratio", [0.0, 0.12, 0.5, 1.0])
 def test_hex_lattice_moduli_from_interior(ratio):
     """Interior strain (affine fit of particle displacements) and interior virial stress
@@ -57,7 +46,7 @@ def test_hex_lattice_moduli_from_interior(ratio):
     F = 1e3
     bottom, top = uniaxial(sim, p, force=F)
     u = sim.solve_static()["u"]
-    xl, xh, yl, yh = interior_window(p)
+    xl, xh, yl, yh = hex_interior_window(p)
     inside = lambda x, y: (x > xl) & (x < xh) & (y > yl) & (y < yh)  # noqa: E731
     inner = inside(p.x, p.y)
     strain = affine_strain(p.x[inner], p.y[inner], u[0, inner], u[1, inner])

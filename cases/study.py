@@ -1,0 +1,143 @@
+"""`brittle study`: the paper end to end in one report (the README's main job).
+
+Parts: the FE reference (`brittle reference`), the five calibration conditions and the
+alpha law (`brittle calibrate`), the uniaxial compression with its fracture indices
+(`brittle ucs`), the G_f back-analysis on a synthetic experiment (`brittle gf`). Each part
+runs as its subcommand with the arguments of the chosen fidelity (FIDELITY) and writes
+under --out/<part>/; the report (report.md, with the figures) and study.json (the JSON
+of every part) set each result beside the paper's.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from brittle import checks
+from brittle.atomic import write_json, write_text
+
+# the knobs that cost time, per fidelity: subcommand arguments of each part
+FIDELITY = {
+    "fast": {
+        "reference": ["--elements", "20000"],
+        "calibrate": ["--conditions", "2,3,4", "--no-heldout", "--elements", "20000", "--two-parameter-nu", "0"],
+        "ucs": ["--particles", "3000", "--strain-rate", "0.4"],
+        "gf": ["--synthetic-gf", "60", "--n-trials", "3"],
+    },
+    "balanced": {
+        "reference": ["--elements", "91612"],
+        "calibrate": [],
+        "ucs": ["--particles", "13097", "--strain-rate", "0.1"],
+        "gf": ["--synthetic-gf", "60"],
+    },
+    "accurate": {
+        "reference": ["--elements", "183224"],
+        "calibrate": ["--relax-check", "3"],
+        "ucs": ["--particles", "13097", "--strain-rate", "0.05", "--check-rate"],
+        "gf": ["--synthetic-gf", "60", "--n-trials", "7"],
+    },
+}
+PARTS = ("reference", "calibrate", "ucs", "gf")
+PAPER = {"reference": {"energy": 0.151}, "calibrate": {"fit_a": 9.13, "fit_b": -2.55, "fit_r2": 0.967,
+                                                        "coordination_at_alpha_1": 5.0},
+         "ucs": {"fracture_degree": 0.042, "crack_angle_deg": 64.0, "report_strain": 258e-6}}
+
+
+def add_parser(sub):
+    p = sub.add_parser("study", help="the paper end to end in one report", description=__doc__.splitlines()[0])
+    p.add_argument("--fidelity", choices=tuple(FIDELITY), default="balanced", help="default %(default)s")
+    p.add_argument("--parts", default=",".join(PARTS), help="comma-separated subset of " + ",".join(PARTS))
+    p.add_argument("--out", default="results/study")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run)
+
+
+def run_part(part: str, args: list, out: Path) -> dict:
+    from cases.cli import build_parser
+
+    ns = build_parser().parse_args([part, *args, "--out", str(out / part)])
+    t0 = time.perf_counter()
+    res = ns.func(ns)
+    res.setdefault("wall_time", time.perf_counter() - t0)
+    return res
+
+
+def _row(name, ours, paper, fmt="{:.4g}"):
+    f = (lambda v: "–" if v is None else (fmt.format(v) if isinstance(v, (int, float)) else str(v)))
+    return f"| {name} | {f(ours)} | {f(paper)} |"
+
+
+def report(results: dict, fidelity: str, wall: float) -> str:
+    lines = [f"# brittle study ({fidelity})", "", f"Total wall time {wall:.0f} s. Command: "
+             f"`brittle study --fidelity {fidelity}`. Every part's JSON is in study.json and its files under "
+             "the part's folder.", ""]
+    r = results.get("reference")
+    if r:
+        lines += ["## FE reference", "", "| quantity | brittle | paper |", "|---|---|---|",
+                  _row("specimen elements", r["specimen_elements"], 91612),
+                  _row("specimen energy (J/m)", r["energy"], 0.151), _row("closed form (J/m)", r["analytic"], None),
+                  _row("interface", r.get("interface"), "steel plates"), ""]
+    c = results.get("calibrate")
+    if c:
+        lines += ["## Calibration (strain-energy equivalence)", "", "| quantity | brittle | paper |", "|---|---|---|",
+                  _row("runs", c["runs"], 36), _row("fit a (N·m)", c["fit_a"], 9.13), _row("fit b", c["fit_b"], -2.55),
+                  _row("R²", c["fit_r2"], 0.967), _row("rival law R²", c.get("rival_r2"), None),
+                  _row("N̄ at α = 1", c["coordination_at_alpha_1"], 5.0),
+                  _row("max error before correction", c["max_error_uncorrected"], 0.10),
+                  _row("max error after correction", c["max_error_corrected"], None),
+                  _row("max error held-out", c.get("max_error_heldout"), None), "",
+                  "![energy](calibrate/energy_vs_coordination.png) ![alpha](calibrate/alpha_vs_coordination.png)", ""]
+    u = results.get("ucs")
+    if u:
+        lines += ["## Uniaxial compression", "", "| quantity | brittle | paper |", "|---|---|---|",
+                  _row("particles", u["particles"], 13097), _row("peak stress (MPa)", u["peak_stress"] / 1e6, None),
+                  _row("strain at peak (µε)", u["strain_at_peak"] * 1e6, None),
+                  _row("Young's modulus (GPa)", u["youngs_modulus"] / 1e9, 30.0),
+                  _row("Poisson ratio", u["poisson_ratio"], 0.22),
+                  _row("report strain P1 (µε)", None if u["report_strain"] is None else u["report_strain"] * 1e6, 258),
+                  _row("fracture degree D", u["fracture_degree"], 0.042),
+                  _row("D tensile / shear", f"{u['fracture_degree_tensile']:.3g} / {u['fracture_degree_shear']:.3g}",
+                       None),
+                  _row("through-going (x, y)", u["through_going"], "yes"),
+                  _row("penetration (x, y)", [round(v, 3) for v in u["penetration"]], [1.53, 1.69]),
+                  _row("crack angle (deg)", u["crack_angle_deg"], 64.0),
+                  _row("Mohr–Coulomb angle (deg)", 60.0, 60.0),
+                  _row("energy ledger residual", u["energy_residual"], None), "",
+                  "![stress-strain](ucs/stress_strain.png) ![fracture map](ucs/fracture_map.png) "
+                  "![rose](ucs/rose.png)", ""]
+    g = results.get("gf")
+    if g:
+        lines += ["## Fracture-energy back-analysis", "", "| quantity | brittle | target |", "|---|---|---|",
+                  _row("G_f found (J/m²)", g["gf"], g.get("synthetic_gf")), _row("error", g.get("gf_error"), 0.05),
+                  _row("bracket", g["bracket"], None), _row("fit R²", g["fit_r2"], None),
+                  _row("trials", len(g["trials"]), None), "", "![f(G_f)](gf/gf.png)", ""]
+    failed = {k: v for k, v in results.items() if isinstance(v, dict) and "error" in v}
+    for k, v in failed.items():
+        lines += [f"## {k}: FAILED", "", f"`{v['error']}`", ""]
+    return "\n".join(lines) + "\n"
+
+
+def run(args) -> dict:
+    t0 = time.perf_counter()
+    parts = [checks.choice("part", p.strip(), PARTS) for p in args.parts.split(",") if p.strip()]
+    if not parts:
+        raise checks.InputError(f"parts={args.parts!r}: name at least one of {', '.join(PARTS)}")
+    out = Path(args.out)
+    results = {}
+    for part in parts:
+        print(f"[study] {part} ({args.fidelity}) ...", file=sys.stderr, flush=True)
+        try:
+            results[part] = run_part(part, FIDELITY[args.fidelity][part], out)
+        except Exception as exc:  # a failed part is reported, the others still run
+            if isinstance(exc, KeyboardInterrupt):
+                raise
+            results[part] = {"error": f"{type(exc).__name__}: {exc}"}
+        write_json(out / "study.json", {"fidelity": args.fidelity, "paper": PAPER, "parts": results})
+    wall = time.perf_counter() - t0
+    write_text(out / "report.md", report(results, args.fidelity, wall))
+    summary = {"fidelity": args.fidelity, "out": str(out), "report": str(out / "report.md"), "wall_time": wall,
+               "parts": {k: ("failed" if "error" in v else "ok") for k, v in results.items()}}
+    print(f"[study] wrote {out / 'report.md'} in {wall:.0f} s", file=sys.stderr)
+    if any("error" in v for v in results.values()):
+        raise RuntimeError(f"study: parts failed, see {out / 'report.md'}: {summary['parts']}")
+    return summary
