@@ -111,7 +111,8 @@ def through_going(run, box) -> bool:
 def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_limit=1.2e-3,
             records=240, frames=12, seed=1, out=None, progress=True, material=UCS_MATERIAL,
             local_damping=0.7, platen_friction=0.3) -> dict:
-    """Load through the peak into softening (to strain_limit or below half the peak)."""
+    """Load through the peak into softening: to strain_limit, or below half the peak once
+    P1 (a through-going crack cluster after the peak) has been seen."""
     t0 = time.perf_counter()
     pack = ucs_pack(checks.positive_int("particles", particles, minimum=50), seed)
     alpha = energy_alpha(pack, material)
@@ -146,8 +147,8 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_
         if series is not None and k % frame_every == 0:
             series.write(run)
         k += 1
-        if peak[0] > 0 and row["stress"] < 0.5 * peak[0]:
-            break
+        if p1 is not None and row["stress"] < 0.5 * peak[0]:
+            break  # through the peak, past P1 and below half the peak
     bar.close()
     res = summarize(run, rows, p1, peak, pack, alpha, box)
     res.update(platens=platens, strain_rate=strain_rate, wall_time=time.perf_counter() - t0)
@@ -188,10 +189,12 @@ def summarize(run, rows, p1, peak, pack, alpha, box) -> dict:
     res.update(fracture_degree=st["fracture_degree"], fracture_degree_tensile=st["fracture_degree_tensile"],
                fracture_degree_shear=st["fracture_degree_shear"], penetration=st["penetration"],
                direction=st["direction"], crack_angle_deg=st["cluster_angle_deg"],
-               all_breaks_angle_deg=st["crack_angle_deg"], fabric_angle_deg=st["fabric_angle_deg"],
+               all_breaks_angle_deg=st["crack_angle_deg"], band_angle_deg=st["band_angle_deg"],
+               cluster_band_angle_deg=st["cluster_band_angle_deg"],
+               fabric_angle_deg=st["fabric_angle_deg"],
                fabric_anisotropy=st["fabric_anisotropy"], n_breaks=st["n_breaks"],
                literal_gradient_vector=st["literal_gradient_vector"])
-    ang = res["crack_angle_deg"]
+    ang = res["band_angle_deg"]  # the strongest straight band (an X's covariance axis lies between its bands)
     res["angle_to_mohr_coulomb_deg"] = None if ang is None else float(min(abs(ang - 60.0), abs(ang - 120.0)))
     return res
 

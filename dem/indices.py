@@ -340,6 +340,27 @@ def crack_direction(x, y, area) -> Axis:
     return principal_axis(break_covariance(x, y, area))
 
 
+def band_angle(x, y, area, width, *, step_deg=0.5) -> float:
+    """Angle to x in [0, 180) of the strongest straight band of breaks (a Hough transform):
+    for each trial angle t the breaks are binned by their distance s = -x sin t + y cos t
+    to a line at angle t, in strips of `width`; the angle whose fullest strip holds the
+    most broken area wins. Unlike the covariance axis it picks one band of an X pattern
+    of conjugate bands (the covariance axis of an X lies between them)."""
+    xs = _array("x", x)
+    ys, a = _array("y", y, len(xs)), _areas("area", area, len(xs))
+    w = checks.positive("width", width)
+    if len(xs) == 0:
+        return float("nan")
+    best, best_t = -1.0, 0.0
+    for t in np.radians(np.arange(0.0, 180.0, checks.positive("step_deg", step_deg))):
+        s = -xs * np.sin(t) + ys * np.cos(t)
+        for shift in (0.0, 0.5):  # two strip offsets: a band on a strip border still counts
+            score = np.bincount(np.floor(s / w + shift - s.min() / w).astype(np.int64), weights=a).max()
+            if score > best:
+                best, best_t = score, t
+    return float(np.degrees(best_t))
+
+
 def bond_normals(i, j, px, py):
     """Unit normals n = (p_j − p_i)/|p_j − p_i| of bonds (i, j) from particle positions."""
     pxa = _array("px", px)
@@ -403,7 +424,9 @@ def fracture_state(*, bond_area, x, y, area, mode, i, j, px, py, r, box=None,
 
     `direction` and `cluster_angle_deg` belong to the largest cluster, `crack_angle_deg`
     to all breaks (diffuse damage over a slender specimen biases the latter to its long
-    axis); `fabric_angle_deg` is the mean micro-crack normal.
+    axis); `band_angle_deg` (all breaks) and `cluster_band_angle_deg` are the strongest
+    straight band (band_angle, strips of two mean diameters); `fabric_angle_deg` is the
+    mean micro-crack normal.
     """
     at = checks.positive("total bond area A_t", _areas("bond_area", bond_area).sum())
     xs = _array("x", x)
@@ -440,6 +463,9 @@ def fracture_state(*, bond_area, x, y, area, mode, i, j, px, py, r, box=None,
         "crack_direction": [_num(v) for v in allb.direction],
         "crack_angle_deg": _num(allb.angle_deg),
         "crack_anisotropy": _num(allb.anisotropy),
+        "band_angle_deg": _num(band_angle(xs, ys, a, 4.0 * float(ra.mean()))) if n else None,
+        "cluster_band_angle_deg": _num(band_angle(xs[pen.members], ys[pen.members], a[pen.members],
+                                                  4.0 * float(ra.mean()))) if n else None,
         "fabric_direction": [_num(v) for v in fab.direction],
         "fabric_angle_deg": _num(fab.angle_deg),
         "fabric_anisotropy": _num(fab.anisotropy),

@@ -287,3 +287,26 @@ def test_ladder_crack_is_one_cluster_with_links():
     assert crack_clusters(rungs_i, rungs_j, links=rows).max() == 0  # one crack
     pen = penetration(rungs_i, rungs_j, x, y, r, (0.0, 0.0, float(n), 2.0), links=rows)
     assert pen.through_going[0] and pen.penetration[0] == pytest.approx(1.0)
+
+
+def test_band_angle_finds_a_straight_band_and_the_stronger_of_an_x():
+    from dem.indices import band_angle
+
+    rng = np.random.default_rng(5)
+
+    def band(angle, n, length=0.04, c=(0.025, 0.05)):
+        t = rng.uniform(-0.5, 0.5, n) * length
+        off = rng.normal(0.0, 2e-4, n)
+        a = np.radians(angle)
+        return c[0] + t * np.cos(a) - off * np.sin(a), c[1] + t * np.sin(a) + off * np.cos(a)
+
+    def off(a, b):  # angles modulo 180
+        d = abs(a - b) % 180.0
+        return min(d, 180.0 - d)
+
+    for angle in (0.0, 30.0, 60.0, 64.0, 90.0, 120.0):
+        x, y = band(angle, 300)
+        assert off(band_angle(x, y, np.ones(300), 1e-3), angle) <= 1.0
+    (x1, y1), (x2, y2) = band(60.0, 300), band(120.0, 150)
+    x, y = np.concatenate([x1, x2]), np.concatenate([y1, y2])
+    assert band_angle(x, y, np.ones(450), 1e-3) == pytest.approx(60.0, abs=1.0)
