@@ -100,8 +100,9 @@ def report(results: dict, fidelity: str, wall: float) -> str:
                        None),
                   _row("through-going (x, y)", u["through_going"], "yes"),
                   _row("penetration (x, y)", [round(v, 3) for v in u["penetration"]], [1.53, 1.69]),
-                  _row("crack angle (deg)", u["crack_angle_deg"], 64.0),
-                  _row("Mohr–Coulomb angle (deg)", 60.0, 60.0),
+                  _row("band angle, strongest band (deg)", u.get("band_angle_deg"), 64.0),
+                  _row("crack angle, covariance of the largest cluster (deg)", u["crack_angle_deg"], 64.0),
+                  _row("Mohr–Coulomb band angle 45° + φ/2 (deg)", "60 or 120", "60"),
                   _row("energy ledger residual", u["energy_residual"], None), "",
                   "![stress-strain](ucs/stress_strain.png) ![fracture map](ucs/fracture_map.png) "
                   "![rose](ucs/rose.png)", ""]
