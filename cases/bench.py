@@ -49,11 +49,19 @@ def add_parser(sub):
     p.add_argument("--particles", type=int, default=UCS_PARTICLES)
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--trade", action="store_true", help="measure the speed-accuracy trade (cases.trade), minutes")
+    p.add_argument("--out", default="results/bench")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 
 
 def run(args) -> dict:
+    if args.trade:
+        from cases.trade import trade
+
+        res = trade(args.out)
+        print(open(res["table"]).read())
+        return {"trade_table": res["table"], "cases": len(res["rows"])}
     res = throughput(args.particles, args.steps, args.seed)
     if not args.json:
         for k, v in res.items():

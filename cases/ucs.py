@@ -56,19 +56,19 @@ def energy_alpha(pack, material: Material) -> float:
 
 
 def build(pack, material, *, platens="none", strain_rate=0.1, ramp_fraction=0.05, alpha=1.0,
-          platen_friction=0.3, local_damping=0.7, safety=0.8):
+          platen_friction=0.3, local_damping=0.7, safety=0.8, skin=None, platen_model="fe-dynamic"):
     """The loaded scene: top velocity v = strain_rate * H, ramped over ramp_fraction of the
     time to 1000 microstrain; Cundall local damping (PFC's default 0.7 for quasi-static
     tests; its dissipation is booked in the ledger)."""
     checks.choice("platens", platens, ("none", "steel"))
     H = (pack.y + pack.r).max() - (pack.y - pack.r).min()
     v = checks.positive("strain_rate", strain_rate) * H
-    kw = dict(calibration=alpha, local_damping=local_damping, safety=safety, contacts=True)
+    kw = dict(calibration=alpha, local_damping=local_damping, safety=safety, contacts=True, skin=skin)
     probe = Scene(pack, material, platens=None, loading=Velocity(-v), **kw).build()
     ramp = int(ramp_fraction * 1e-3 / strain_rate / probe.dt)
     if platens == "none":
         return Scene(pack, material, platens=None, loading=Velocity(-v, ramp), **kw).build()
-    return Scene(pack, material, platens=PlatenSpec(model="fe-dynamic"), interface="frictional",
+    return Scene(pack, material, platens=PlatenSpec(model=platen_model), interface="frictional",
                  interface_friction=platen_friction, loading=Velocity(-v, ramp), **kw).build()
 
 
@@ -110,14 +110,15 @@ def through_going(run, box) -> bool:
 
 def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_limit=1.2e-3,
             records=240, frames=12, seed=1, out=None, progress=True, material=UCS_MATERIAL,
-            local_damping=0.7, platen_friction=0.3) -> dict:
+            local_damping=0.7, platen_friction=0.3, safety=0.8, skin=None, platen_model="fe-dynamic") -> dict:
     """Load through the peak into softening: to strain_limit, or below half the peak once
     P1 (a through-going crack cluster after the peak) has been seen."""
     t0 = time.perf_counter()
     pack = ucs_pack(checks.positive_int("particles", particles, minimum=50), seed)
     alpha = energy_alpha(pack, material)
     run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=alpha,
-                local_damping=local_damping, platen_friction=platen_friction)
+                local_damping=local_damping, platen_friction=platen_friction, safety=safety, skin=skin,
+                platen_model=platen_model)
     probe = Probe(run)
     box = ((pack.x - pack.r).min(), (pack.y - pack.r).min(), (pack.x + pack.r).max(), (pack.y + pack.r).max())
     total_steps = int(strain_limit / strain_rate / run.dt) + run.ramp_steps
