@@ -83,8 +83,8 @@ def interface_forces(q, v, f, r, pq, pq0, pv, pf, face_start, face_sign, fX0, fo
         vex = (1.0 - s) * pv[0, oa] + s * pv[0, ob]
         vey = (1.0 - s) * pv[1, oa] + s * pv[1, ob]
         su = us[c] + ((v[0, p] - vex) * tx + (v[1, p] - vey) * ty - r[p] * v[2, p]) * dt
-        if kind != BONDED and delta >= 0.0:
-            lost += 0.5 * ks[c] * su * su if kind == FRICTIONAL else 0.0
+        if kind != BONDED and delta >= 0.0:  # open: the shear energy it stored is released
+            lost += 0.5 * ks[c] * us[c] * us[c] if kind == FRICTIONAL else 0.0
             us[c] = 0.0
             continue
         fn = -kn[c] * delta

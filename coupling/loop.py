@@ -35,7 +35,7 @@ def fe_internal(indptr, indices, data, pq, pq0, pf):
 
 @njit(**FAST)
 def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
-                    drift_limit, base, B, C, FR, mu, EV, ledger, diag, r,
+                    drift_limit, base, dx_limit, B, C, FR, mu, EV, ledger, diag, r,
                     PP, PBC, pq0, pfext0, K, dynamic, pledger, pdiag, I, mu_i, iout):
     """Up to nsteps coupled steps; returns (steps done, status) like dem's advance.
     PP, PBC: platen nodes and their supports/loads (dem layout); I: interface arrays
@@ -62,7 +62,7 @@ def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping,
                          0.0, 0.0, ramp, dt, local_damping, viscous_damping, pledger, pdiag)
         kr.update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag)
         status = kr.step_status(ledger[kr.KINETIC] + pledger[kr.KINETIC], ledger[kr.W_EXT] + pledger[kr.W_EXT],
-                                base, diag, drift_limit)
+                                base, diag, drift_limit, dt, dx_limit)
         if status != kr.OK:
             return s + 1, status
     return nsteps, kr.OK

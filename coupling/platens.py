@@ -15,6 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from brittle import checks
+from dem.layout import DIAG_SIZE, LEDGER_SIZE
 from fem.platen import build_platen
 
 MODELS = ("fe-dynamic", "fe-static", "rigid")
@@ -23,9 +24,12 @@ SIDES = ("bottom", "top")
 
 @dataclass(frozen=True)
 class PlatenSpec:
-    """Steel platen defaults of design.md: as wide as the specimen, 2 cm thick."""
+    """Steel platen defaults of design.md: as wide as the specimen, 2 cm thick. Models:
+    'fe-dynamic' (explicit, lumped mass: the ledger closes), 'fe-static' (equilibrium by a
+    Newton step after each particle step: cheaper per step for stiff platens, its ledger
+    carries a loading-rate error), 'rigid'. Static solves use K whatever the model."""
 
-    model: str = "fe-static"
+    model: str = "fe-dynamic"
     thickness: float = 0.02
     E: float = 210e9
     nu: float = 0.3
@@ -69,8 +73,8 @@ class PlatenSystem:
         self.vpres = np.zeros((3, nn))
         self.fb_prev = np.zeros((3, nn))
         self.dx_prev = np.zeros((3, nn))
-        self.ledger = np.zeros(8)
-        self.diag = np.zeros(5)
+        self.ledger = np.zeros(LEDGER_SIZE)
+        self.diag = np.zeros(DIAG_SIZE)
         Kc = self.K.tocsr()
         self.K_arrays = (Kc.indptr.astype(np.int64), Kc.indices.astype(np.int64), Kc.data)
 

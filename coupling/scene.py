@@ -104,7 +104,7 @@ class CoupledRun:
             np.isfinite(mat.tensile_strength) or np.isfinite(mat.cohesion))
         self.dem = Simulation(p.x, p.y, p.r, bonds, mat, contacts=contacts, skin=scene.skin,
                               local_damping=scene.local_damping, viscous_damping=scene.viscous_damping,
-                              safety=1.0, bond_model=scene.bond_model,
+                              dt=np.inf, bond_model=scene.bond_model,
                               fracture_correction=scene.fracture_correction, gravity=scene.gravity)
         load = scene.loading
         self.load = ("pressure", load.value) if isinstance(load, Pressure) else ("velocity", load.value)
@@ -122,10 +122,22 @@ class CoupledRun:
             raise checks.InputError("no spring and no possible contact: the scene has no time scale "
                                     "(enable contacts or add bonds)")
         self.dem.dt_crit = self.dt_crit
-        self.dem.dt = self.dt = checks.in_range("safety", scene.safety, 0.0, 1.0, lo_open=True) * self.dt_crit
+        self.dt = checks.in_range("safety", scene.safety, 0.0, 1.0, lo_open=True) * self.dem.damped_dt_crit
         self.iout = np.zeros(3)
         self._qs_solver = None
-        self._platen_load_prev = None if self.pl is None else np.zeros(2 * self.pl.n)
+        # external force on the platen DOFs before the first step (the trapezoid's first end)
+        self._platen_load_prev = None if self.pl is None else (
+            kr.ramp_factor(-1, self.ramp_steps) * self.pl.fext0[:2].T.ravel())
+
+    @property
+    def dt(self) -> float:
+        """The time step [s] (the particles' and the platens'); refused above the critical
+        step of the coupled system (dem.Simulation.damped_dt_crit)."""
+        return self.dem.dt
+
+    @dt.setter
+    def dt(self, value):
+        self.dem.dt = value
 
     # ----- set-up -------------------------------------------------------------
     def _particle_supports(self, gap):
@@ -314,7 +326,7 @@ class CoupledRun:
                  it["kn"], it["ks"], it["kind"])
             done, status = coupled_advance(
                 n, sim.step_count, self.dt, self.ramp_steps, P, BC, sim.gravity[0], sim.gravity[1],
-                sim.local_damping, sim.viscous_damping, sim.drift_limit, self._energy_now(), B, C, FR,
+                sim.local_damping, sim.viscous_damping, sim.drift_limit, self._energy_now(), sim.dx_limit, B, C, FR,
                 sim.material.mu, EV,
                 sim.ledger, sim.diag, sim.r, PP, PBC, pl.q0, pl.fext0, pl.K_arrays, pl.dynamic,
                 pl.ledger, pl.diag, I, self.mu_i, self.iout)
@@ -413,8 +425,9 @@ class CoupledRun:
         unbalanced-force ratio < tol. Returns the steps taken."""
         checks.positive("tol", tol)
         sim = self.dem
-        saved = sim.local_damping
+        saved, saved_dt = sim.local_damping, sim.dt
         sim.local_damping = local_damping
+        sim._dt = min(saved_dt, 0.95 * sim.damped_dt_crit)  # local damping shrinks the stable step
         try:
             taken = 0
             while taken < max_steps:
@@ -426,7 +439,7 @@ class CoupledRun:
             raise SimulationError(f"relax: unbalanced-force ratio {ratio:.3g} still above tol={tol:g} after "
                                   f"max_steps={max_steps}; raise max_steps or tol")
         finally:
-            sim.local_damping = saved
+            sim.local_damping, sim._dt = saved, saved_dt
 
     # ----- checkpoints --------------------------------------------------------
     PLATEN_STATE = ("q", "v", "f", "fr", "fext", "vpres", "fb_prev", "dx_prev", "ledger", "diag")
@@ -456,7 +469,6 @@ class CoupledRun:
             self.iface = {k[6:]: v for k, v in d.items() if k.startswith("iface_")}
             self._platen_load_prev = d["platen_load_prev"]
             self._qs_solver = None
-        self.dt = self.dem.dt
 
     # ----- results ------------------------------------------------------------
     def energy(self) -> dict:

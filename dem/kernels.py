@@ -18,7 +18,7 @@ from numba import njit
 
 from dem.fracture import correct_breaks, drain_bank, release_consistency, softening_update
 from dem.layout import (BANK, BLOWUP, BLOWUP_FACTOR, D_DAMP, D_FRAC, D_FRIC, DIAG_SIZE,  # noqa: F401
-                        ENERGY_FLOOR, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED, EV_STORED, EV_X, EV_Y,
+                        ENERGY_FLOOR, EXACT, MAX_SPEED, RUNAWAY, RUNAWAY_FRACTION, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED, EV_STORED, EV_X, EV_Y,
                         FAST, KINETIC, LEDGER_SIZE, MAX_DRIFT, N_FREE, N_PAIRS, NOT_FINITE, OK, REBUILD,
                         SOFTENING, SUM_PAIR_FORCE, SUM_UNBALANCED, U_BOND, U_CONTACT, W_EXT)
 
@@ -254,6 +254,7 @@ def integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_
     diag[SUM_UNBALANCED] = unb
     diag[N_FREE] = nfree
     diag[MAX_DRIFT] += 2.0 * vmax * dt
+    diag[MAX_SPEED] = vmax
 
 
 @njit(**FAST)
@@ -304,15 +305,18 @@ def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, 
         fr[:, bj[b]] = 0.0
 
 
-@njit(**FAST)
-def step_status(kinetic, work, base, diag, drift_limit):
-    """NOT_FINITE, BLOWUP (kinetic energy above BLOWUP_FACTOR x (boundary work + the
-    energy at the start of the call `base`): energy is being created), REBUILD (the
-    drift bound exceeds drift_limit: the contact list may be stale) or OK."""
-    if not np.isfinite(kinetic):
+@njit(**EXACT)
+def step_status(kinetic, work, base, diag, drift_limit, dt, dx_limit):
+    """NOT_FINITE; BLOWUP (kinetic energy above BLOWUP_FACTOR x (boundary work + the energy
+    at the start of the call `base`): energy is being created); RUNAWAY (a disc moved more
+    than dx_limit in one step: contacts and the integrator no longer resolve it);
+    REBUILD (the drift bound exceeds drift_limit: the contact list may be stale); or OK."""
+    if not np.isfinite(kinetic) or not np.isfinite(work):
         return NOT_FINITE
     if kinetic > BLOWUP_FACTOR * (abs(work) + base) + ENERGY_FLOOR:
         return BLOWUP
+    if diag[MAX_SPEED] * dt > dx_limit:
+        return RUNAWAY
     if diag[MAX_DRIFT] > drift_limit:
         return REBUILD
     return OK
@@ -320,7 +324,7 @@ def step_status(kinetic, work, base, diag, drift_limit):
 
 @njit(**FAST)
 def advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
-            drift_limit, base, B, C, FR, mu, EV, ledger, diag):
+            drift_limit, base, dx_limit, B, C, FR, mu, EV, ledger, diag):
     """Run up to nsteps explicit steps. Returns (steps done, status), the status of
     step_status when it is not OK (base: the total energy at the start of the call)."""
     for s in range(nsteps):
@@ -328,7 +332,7 @@ def advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous
         k0 = pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag)
         update_step(k0, ramp_factor(step, ramp_steps), dt, P, BC, gx, gy, local_damping,
                     viscous_damping, B, FR, EV, ledger, diag)
-        status = step_status(ledger[KINETIC], ledger[W_EXT], base, diag, drift_limit)
+        status = step_status(ledger[KINETIC], ledger[W_EXT], base, diag, drift_limit, dt, dx_limit)
         if status != OK:
             return s + 1, status
     return nsteps, OK

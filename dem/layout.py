@@ -7,13 +7,15 @@ compiler options."""
 W_EXT, U_BOND, U_CONTACT, KINETIC, D_DAMP, D_FRIC, D_FRAC, BANK = range(8)
 LEDGER_SIZE = 8
 # diagnostics slots (recomputed every step)
-SUM_UNBALANCED, N_FREE, SUM_PAIR_FORCE, N_PAIRS, MAX_DRIFT = range(5)
-DIAG_SIZE = 5
+SUM_UNBALANCED, N_FREE, SUM_PAIR_FORCE, N_PAIRS, MAX_DRIFT, MAX_SPEED = range(6)
+DIAG_SIZE = 6
 # status codes of the stepping loops
-OK, REBUILD, NOT_FINITE, BLOWUP = 0, 1, 2, 3
+OK, REBUILD, NOT_FINITE, BLOWUP, RUNAWAY = 0, 1, 2, 3, 4
 # watchdog: kinetic energy may not exceed BLOWUP_FACTOR * (boundary work + initial energy)
 # + ENERGY_FLOOR (energy conservation allows at most 1x)
 BLOWUP_FACTOR, ENERGY_FLOOR = 10.0, 1e-20
+# a disc may not move more than RUNAWAY_FRACTION of the smallest radius in one step
+RUNAWAY_FRACTION = 0.2
 # break-event columns: ev_int = (bond, step, mode); ev_flt = (stored energy, x, y,
 # released energy, released force on i: fx, fy, released moments on i and j)
 EV_STORED, EV_X, EV_Y, EV_RELEASED, EV_FX, EV_FY, EV_MI, EV_MJ = range(8)
@@ -24,3 +26,5 @@ BRITTLE, SOFTENING = 0, 1
 # IEEE-safe fast-math subset (no 'nnan'/'ninf': strengths may be inf, NaN must propagate
 # to the watchdog); numpy error model: no zero-division checks in the hot loops
 FAST = dict(cache=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"}, error_model="numpy")
+# checks of finiteness must not be compiled with fast-math ('nsz' with 'reassoc' folds them)
+EXACT = dict(cache=True, error_model="numpy")

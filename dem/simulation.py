@@ -49,7 +49,8 @@ class BreakRecord:
 class Simulation:
     """Discs (x, y, r) joined by `bonds`, stepped by the central-difference scheme.
 
-    dt: time step (default safety * dt_crit); it is refused above dt_crit.
+    dt: time step (default safety * dt_crit; inf: set later, e.g. by a CoupledRun); it is
+    refused above the critical step (dt_crit / sqrt(1 + local damping)).
     local_damping: Cundall coefficient (0.7 for dynamic relaxation, 0 for dynamics);
     viscous_damping: mass-proportional coefficient c [1/s]; contacts: search for new
     contacts between unbonded pairs (cell list with a skin, rebuilt when a particle
@@ -124,21 +125,38 @@ class Simulation:
         if contacts:
             self.rebuild_contacts()
         self.dt_crit, self._limiting_dof = self.critical_timestep()
-        self.dt = self.dt_crit * checks.in_range("safety", safety, 0.0, 1.0, lo_open=True) if dt is None else dt
+        self._dt = None
+        if dt is not None and np.isfinite(dt):
+            self.dt = dt
+        elif np.isfinite(self.dt_crit):
+            self.dt = self.damped_dt_crit * checks.in_range("safety", safety, 0.0, 1.0, lo_open=True)
+        elif dt is None:
+            self.dt  # no time scale: refused now with the reason
 
-    # ----- set-up -------------------------------------------------------------
     @property
     def dt(self) -> float:
+        if self._dt is None:
+            raise checks.InputError("no time step: no spring holds any particle and contacts are off, so the "
+                                    "scene has no time scale; enable contacts, add bonds or give dt")
         return self._dt
 
     @dt.setter
     def dt(self, value):
         value = checks.positive("dt", value)
-        if value > self.dt_crit:
+        limit = self.damped_dt_crit
+        if value > limit:
+            extra = "" if self.local_damping == 0 else (f" (dt_crit / sqrt(1 + local damping {self.local_damping:g}); "
+                                                        f"undamped dt_crit = {self.dt_crit:.6g} s)")
             raise checks.InputError(
-                f"dt={value:.6g} s exceeds the critical time step dt_crit={self.dt_crit:.6g} s "
+                f"dt={value:.6g} s exceeds the critical time step dt_crit={limit:.6g} s{extra} "
                 f"(limited by particle {self._limiting_dof // 3}); use dt <= dt_crit")
         self._dt = value
+
+    @property
+    def damped_dt_crit(self) -> float:
+        """Local damping F_d = -a |F| sgn(v) stiffens an overshooting oscillator by (1 + a):
+        the stable step shrinks to dt_crit / sqrt(1 + a)."""
+        return self.dt_crit / np.sqrt(1.0 + self.local_damping)
 
     def idle_frequency(self) -> np.ndarray:
         """omega^2 per DOF (N*3) of a free disc meeting one contact of the stiffest kind
@@ -268,6 +286,11 @@ class Simulation:
         return P, BC, B, C, FR, EV
 
     @property
+    def dx_limit(self) -> float:
+        """Largest displacement of a disc in one step the watchdog accepts."""
+        return kr.RUNAWAY_FRACTION * float(self.r.min())
+
+    @property
     def drift_limit(self) -> float:
         return 0.35 * self.skin if self.contacts else np.inf
 
@@ -276,8 +299,8 @@ class Simulation:
             P, BC, B, C, FR, EV = self.kernel_args()
             done, status = kr.advance(
                 nsteps, self.step_count, self.dt, self.ramp_steps, P, BC, self.gravity[0], self.gravity[1],
-                self.local_damping, self.viscous_damping, self.drift_limit, self.energy_now(), B, C, FR,
-                self.material.mu, EV,
+                self.local_damping, self.viscous_damping, self.drift_limit, self.energy_now(), self.dx_limit,
+                B, C, FR, self.material.mu, EV,
                 self.ledger, self.diag)
             self.step_count += done
             self.time += done * self.dt
@@ -290,7 +313,7 @@ class Simulation:
 
     def after_chunk(self, status):
         """Act on a kernel status: diagnose a blow-up, rebuild a stale contact list."""
-        if status in (kr.NOT_FINITE, kr.BLOWUP):
+        if status in (kr.NOT_FINITE, kr.BLOWUP, kr.RUNAWAY):
             raise SimulationError(self.diagnose(status))
         if status == kr.REBUILD:
             # the drift bound was reached: rebuild only if a particle really drifted that far
@@ -305,24 +328,30 @@ class Simulation:
         speed = np.hypot(self.v[0], self.v[1])
         bad = ~np.isfinite(speed) | ~np.isfinite(self.q[0]) | ~np.isfinite(self.q[1])
         p = int(np.flatnonzero(bad)[0]) if bad.any() else int(np.nanargmax(speed))
-        what = ("non-finite velocities" if status == kr.NOT_FINITE else
-                f"kinetic energy {self.ledger[kr.KINETIC]:.3g} J above {kr.BLOWUP_FACTOR:g} x the energy put in "
-                f"({abs(self.ledger[kr.W_EXT]):.3g} J of boundary work): energy is being created")
+        what = {kr.NOT_FINITE: "non-finite velocities",
+                kr.BLOWUP: (f"kinetic energy {self.ledger[kr.KINETIC]:.3g} J above {kr.BLOWUP_FACTOR:g} x the energy "
+                            f"put in ({abs(self.ledger[kr.W_EXT]):.3g} J of boundary work): energy is being created"),
+                kr.RUNAWAY: (f"a disc moved {float(self.diag[kr.MAX_SPEED]) * self.dt:.3g} m in one step, more than "
+                             f"{kr.RUNAWAY_FRACTION:g} x the smallest radius")}[status]
         c = self.contact_arrays
         overlap = 0.0
-        if c["i"].size:
-            d = np.hypot(self.q[0, c["j"]] - self.q[0, c["i"]], self.q[1, c["j"]] - self.q[1, c["i"]])
+        if c["i"].size:  # at the last contact rebuild, while positions were still finite
+            qr = self.q_ref
+            d = np.hypot(qr[0, c["j"]] - qr[0, c["i"]], qr[1, c["j"]] - qr[1, c["i"]])
             overlap = float(np.max((c["L0"] - d) / np.minimum(self.r[c["i"]], self.r[c["j"]]), initial=0.0))
-        if self.dt > 0.9 * self.dt_crit:
-            cause = f"dt = {self.dt:.4g} s is {self.dt / self.dt_crit:.2f} x dt_crit = {self.dt_crit:.4g} s: lower the safety factor"
-        elif overlap > 0.5:
-            cause = (f"an unbonded pair overlaps by {overlap:.2f} radii: separate the particles or bond them "
-                     "(raise the gap tolerance)")
+        if overlap > 0.5:
+            cause = (f"an unbonded pair overlaps by {overlap:.2f} radii and is shot apart: separate the particles "
+                     "or bond them (raise the gap tolerance)")
+        elif self.dt > 0.9 * self.damped_dt_crit:
+            cause = (f"dt = {self.dt:.4g} s is {self.dt / self.damped_dt_crit:.2f} x the critical "
+                     f"{self.damped_dt_crit:.4g} s: lower the safety factor")
         else:
             cause = (f"dt = {self.dt:.4g} s vs dt_crit = {self.dt_crit:.4g} s at set-up; a stiffness added later "
                      "(contacts, platens, calibration factor) may have lowered the limit: lower the safety factor")
-        return (f"unstable at step {self.step_count} (t = {self.time:.4g} s): {what}; particle {p} at "
-                f"({self.q[0, p]:.4g}, {self.q[1, p]:.4g}) m is the fastest. Likely cause: {cause}")
+        where = self.q0 if bad.any() else self.q
+        return (f"unstable at step {self.step_count} (t = {self.time:.4g} s): {what}; particle {p} (at "
+                f"({where[0, p]:.4g}, {where[1, p]:.4g}) m{' initially' if bad.any() else ''}) is the fastest. "
+                f"Likely cause: {cause}")
 
     # ----- checkpoints --------------------------------------------------------
     STATE = ("q", "v", "f", "f_released", "fext", "fixed", "vpres", "fb_prev", "dx_prev", "ledger", "diag",
@@ -373,7 +402,9 @@ class Simulation:
         """Dynamic relaxation: Cundall local damping until the unbalanced-force ratio < tol.
         Returns the number of steps taken; raises SimulationError if max_steps is reached."""
         checks.positive("tol", tol)
-        saved, self.local_damping = self.local_damping, local_damping
+        saved, saved_dt = self.local_damping, self._dt
+        self.local_damping = local_damping
+        self._dt = min(self.dt, 0.95 * self.damped_dt_crit)  # local damping shrinks the stable step
         try:
             taken = 0
             while taken < max_steps:
@@ -385,7 +416,7 @@ class Simulation:
             raise SimulationError(f"relax: unbalanced-force ratio {ratio:.3g} still above tol={tol:g} "
                                   f"after max_steps={max_steps}; raise max_steps or tol")
         finally:
-            self.local_damping = saved
+            self.local_damping, self._dt = saved, saved_dt
 
     @property
     def displacement(self) -> np.ndarray:

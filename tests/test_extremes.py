@@ -172,9 +172,6 @@ def test_dt_above_the_limit_is_refused_naming_both_numbers(pack200):
         calibration_scene(pack200, safety=1.05).build()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "CoupledRun.dt is a plain attribute: run.dt = 1.05 * run.dt_crit is accepted silently and the "
-    "coupled loop steps with it (only run.dem.dt is checked, and with platens the loop ignores run.dem.dt)"))
 def test_coupled_dt_above_the_limit_is_refused(pack200):
     run = calibration_scene(pack200, platens=PlatenSpec(model="rigid")).build()
     with pytest.raises(InputError) as e:
@@ -245,11 +242,6 @@ def test_zero_friction_with_breakable_bonds(pack200):
     assert np.max(np.abs(rec["residual_fraction"])) < BREAKING
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "coupling.interface.interface_forces books 0.5*ks*su^2 as friction for an OPEN frictional contact, "
-    "with su = us + this step's slip increment, so a disc sliding along a platen with zero contact force "
-    "(and mu = 0) accumulates friction dissipation every step (2.86 J after 1000 steps here, with KE 0.0039 J); "
-    "it should release only the stored us[c] (0.5*ks*us[c]^2)"))
 def test_open_frictional_interface_contact_books_no_friction():
     r = 1e-3
     p = Packing(np.array([5e-3]), np.array([r]), np.array([r]), 0.01, 0.02)
@@ -347,10 +339,6 @@ def test_single_disc_with_contacts_runs_and_conserves_energy():
         assert e[k] == 0.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "a single disc with contacts off has no time scale; Simulation refuses it with "
-    "'dt=inf must be a finite number', which names neither the cause (no spring, no contact) nor the remedy "
-    "(enable contacts, add bonds or give dt); CoupledRun has the clear message but Simulation raises first"))
 def test_single_disc_without_contacts_is_refused_with_a_clear_message():
     with pytest.raises(InputError, match=r"(?i)time scale|spring|contact"):
         one_disc_sim(contacts=False)
@@ -363,10 +351,6 @@ def test_single_disc_without_supports_is_refused_with_a_clear_message():
         Scene(p, ROCK, platens=None, contacts=True).build()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "a single disc between rigid platens (unbreakable bonds, so contacts default to off) is refused with "
-    "'dt=inf must be a finite number' although its interface springs give the coupled system a time scale: "
-    "Simulation(...) checks its own dt_crit (inf) before CoupledRun computes the coupled one"))
 def test_single_disc_between_platens_with_default_contacts_runs():
     r = 1e-3
     p = Packing(np.array([5e-3]), np.array([r]), np.array([r]), 0.01, 0.002)
@@ -387,13 +371,6 @@ def test_single_disc_pressed_between_platens_conserves_energy():
     assert rec["interface_energy"][-1] > 0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "local (Cundall) damping books negative dissipation when the motion is not resolved: for one disc "
-    "pressed between rigid platens at the default safety (omega*dt ~ 1.6) relax() never converges "
-    "(unbalanced-force ratio 0.7 after 2e4 steps, 0.96 after 2e6: the 'raise max_steps' advice "
-    "cannot help) and damping_dissipation goes negative (-50 J against 1.9e-3 J of boundary work, "
-    "residual_fraction 2.7e4: the damping force, signed by v at the previous half step, is booked "
-    "against the next displacement); at safety 0.3 it relaxes"))
 def test_single_disc_pressed_between_platens_relaxes():
     r = 1e-3
     p = Packing(np.array([5e-3]), np.array([r]), np.array([r]), 0.01, 0.002)
@@ -506,13 +483,6 @@ def test_watchdog_stops_a_run_with_coincident_unbonded_discs(pack200):
     assert int(re.search(r"particle (\d+)", msg).group(1)) in (k, pack200.n)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "Simulation.diagnose() measures the overlaps of unbonded pairs at the current positions, which are "
-    "already NaN when the run is stopped, so two coincident unbonded discs are blamed on the time step "
-    "('dt = 8.498e-07 s vs dt_crit = 1.062e-06 s at set-up; a stiffness added later ... lower the safety "
-    "factor') and the particle is placed 'at (nan, nan) m'; the last finite (or initial) positions would "
-    "show the overlap of 2 radii"))
-@pytest.mark.filterwarnings("ignore:invalid value encountered")
 def test_watchdog_names_the_overlap_of_coincident_unbonded_discs(pack200):
     sim = coincident_pair_sim(pack200, 57)
     with pytest.raises(SimulationError) as e:
@@ -521,11 +491,6 @@ def test_watchdog_names_the_overlap_of_coincident_unbonded_discs(pack200):
     assert "overlap" in msg and "nan" not in msg.lower()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "a disc placed 1.9 radii deep into an unbonded neighbour is shot out at ~2.7 km/s (0.58 radius per "
-    "step, tunnelling through its neighbours) and the run goes on: the watchdog stops only non-finite or "
-    "energy-creating runs (this release is energy-consistent) and nothing refuses such an overlap at "
-    "set-up; the issue asks for a SimulationError naming the step, the particle and the overlap"))
 def test_watchdog_stops_a_run_with_a_huge_unbonded_overlap(pack200):
     p = pack200
     k = 100
@@ -552,12 +517,6 @@ def coupled_run_at(pack, factor):
     return run, bad
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the coupled watchdog misses NaN: coupling.loop.coupled_advance passes ledger[KINETIC] + "
-    "pledger[KINETIC] to kr.step_status, and under the kernels' fastmath flags (nsz and reassoc together) "
-    "np.isfinite of that sum is true for NaN, so a run at 10 x dt_crit goes on with NaN positions for "
-    "100 000 steps without a SimulationError (the negative 'kinetic energy' -1/2 m v- v+ of the "
-    "alternating blow-up never trips BLOWUP either)"))
 def test_coupled_watchdog_stops_an_unstable_run(pack200):
     run, bad = coupled_run_at(pack200, 10)
     with pytest.raises(SimulationError) as e:
@@ -568,10 +527,6 @@ def test_coupled_watchdog_stops_an_unstable_run(pack200):
     assert 0 <= int(re.search(r"particle (\d+)", msg).group(1)) < run.dem.n
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the coupled loop steps with CoupledRun.dt, but Simulation.diagnose() reports run.dem.dt: a run at "
-    "10 x dt_crit would be reported as 'dt = 9.118e-07 s vs dt_crit = 1.14e-06 s', i.e. below the limit, "
-    "pointing away from the real cause (today the run is not even stopped: see the test above)"))
 def test_coupled_watchdog_names_the_time_step_in_use(pack200):
     run, bad = coupled_run_at(pack200, 10)
     with pytest.raises(SimulationError) as e:
@@ -590,8 +545,8 @@ def test_coupled_watchdog_names_the_time_step_in_use(pack200):
     "'rigid' close to 1e-8. CoupledRun._solve_platens_quasi_static books the load's work by a trapezoid "
     "(half of F*du for a sudden load) and the energy the massless platen's Newton jumps take is not booked"))
 def test_fe_static_platens_close_the_ledger(pack200):
-    run = calibration_scene(pack200, loading=Pressure(1e6, ramp_steps=1000)).build()
-    assert run.scene.platens.model == "fe-static"
+    run = calibration_scene(pack200, platens=PlatenSpec(model="fe-static"),
+                            loading=Pressure(1e6, ramp_steps=1000)).build()
     rec = run.run(3000, record_every=500)
     assert finite(run)
     assert np.max(np.abs(rec["residual_fraction"])) < LINEAR
