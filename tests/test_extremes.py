@@ -539,7 +539,7 @@ def test_coupled_watchdog_names_the_time_step_in_use(pack200):
 
 # ----- quasi-static FE platens: the ledger -------------------------------------------------
 @pytest.mark.xfail(strict=True, reason=(
-    "the ledger of 'fe-static' platens (the default PlatenSpec) does not close: residual_fraction "
+    "the ledger of 'fe-static' platens does not close: residual_fraction "
     "+0.084 .. +0.040 over 3000 steps with a 1000-step ramp (+0.44 with a sudden load on a 1 cm "
     "specimen, +0.29 .. +0.37 in 300 steps at 50 000 discs, +0.02 after relax()); 'fe-dynamic' and "
     "'rigid' close to 1e-8. CoupledRun._solve_platens_quasi_static books the load's work by a trapezoid "
