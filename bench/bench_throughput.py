@@ -1,0 +1,297 @@
+"""Stepping throughput per core on the 13 097-disc uniaxial pack, and where the time goes.
+
+Scene: the one of `brittle bench` (cases.bench: radii uniform in [0.228, 0.422] mm in
+5 x 10 cm, bonds at the packing's default gap, bottom rows fixed, top rows pushed down at
+1 m/s, contacts on, dt = 0.8 dt_crit). The packing is generated once; each of the
+`--repeats` timed runs builds a fresh scene from it, warms up 10 steps (Numba cache
+load) and times `--steps` steps of Simulation.run. Reported: median (min ... max) of
+seconds/step, bond-updates/s = bonds x steps / s, particle-steps/s = N x steps / s, and
+the 1/5/15-min load average before each run (the machine is shared).
+
+Profile (--profile, default on): the kernels of one step timed apart on copies of the
+arrays of Simulation.kernel_args(), each in a compiled loop (no Python between calls):
+  pair_step = zero forces + bond_forces + contact_forces (CPU time, process_time); update_step = integrate (+
+  fracture bookkeeping, idle here); advance = the whole step as Simulation.run calls it;
+plus the contact search (Simulation.rebuild_contacts: cell list + filtering) times the
+number of rebuilds in a run. Per-core numbers: NUMBA_NUM_THREADS=1 (set here unless
+given; the kernels are serial anyway).
+
+Usage: .venv/bin/python bench/bench_throughput.py [--particles 13097] [--steps 2000]
+       [--repeats 3] [--no-profile] [--json]
+"""
+from __future__ import annotations
+
+import os
+
+for _v in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import argparse  # noqa: E402
+import copy  # noqa: E402
+import json  # noqa: E402
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+from numba import njit  # noqa: E402
+
+from cases.bench import loaded_scene  # noqa: E402
+from cases.ucs import UCS_PARTICLES, ucs_pack  # noqa: E402
+from dem import kernels as kr  # noqa: E402
+
+
+def load() -> str:
+    """1/5/15-minute load averages as 'a/b/c'."""
+    return "/".join(f"{v:.2f}" for v in os.getloadavg())
+
+
+def revision() -> str:
+    """HEAD of the repository, and whether the library folders have uncommitted changes."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    try:
+        head = subprocess.run(["git", "-C", root, "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--", "dem", "coupling", "fem", "cases"],
+                               capture_output=True, text=True, check=True).stdout.split("\n")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown revision"
+    changed = [ln[3:] for ln in dirty if ln.strip()]
+    return f"git {head}" + (f" + uncommitted changes in {', '.join(changed)}" if changed else "")
+
+
+def uptime() -> str:
+    try:
+        return subprocess.run(["uptime"], capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return f"load average: {load()}"
+
+
+# ----- compiled loops around single kernels (no Python dispatch inside the timing) -----
+@njit(cache=True)
+def _loop_pair_step(n, step, dt, P, B, C, FR, mu, EV, ledger, diag):
+    k0 = 0
+    for s in range(n):
+        k0 = kr.pair_step(step + s, dt, P, B, C, FR, mu, EV, ledger, diag)
+    return k0
+
+
+@njit(cache=True)
+def _loop_bonds(n, step, dt, P, B, FR, mu, EV, ledger, diag):
+    q, v, f, fr, m = P
+    bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi, w, gf = B
+    ev_int, ev_flt, ev_count = EV
+    for s in range(n):
+        kr.bond_forces(q, v, f, fr, bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi,
+                       w, gf, FR[0], mu, dt, step + s, ev_int, ev_flt, ev_count, ledger, diag)
+
+
+@njit(cache=True)
+def _loop_contacts(n, dt, P, C, mu, ledger, diag):
+    q, v, f, fr, m = P
+    ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us = C
+    for _ in range(n):
+        kr.contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, ledger, diag)
+
+
+@njit(cache=True)
+def _loop_update(n, k0, dt, P, BC, B, FR, EV, ledger, diag):
+    for _ in range(n):
+        kr.update_step(k0, 1.0, dt, P, BC, 0.0, 0.0, 0.0, 0.0, B, FR, EV, ledger, diag)
+
+
+@njit(cache=True)
+def _loop_integrate(n, dt, P, BC, ledger, diag):
+    q, v, f, fr, m = P
+    boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
+    for _ in range(n):
+        kr.integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
+                     0.0, 0.0, 1.0, dt, 0.0, 0.0, ledger, diag)
+
+
+@njit(cache=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"}, error_model="numpy")
+def _lean_bonds(n, q, v, f, bi, bj, L0, ratio_i, kn, ks, us, dt, check, sigma_t, cohesion, tan_phi, area):
+    """What-if, not the model's kernel: the intact-bond path of dem.kernels.bond_forces
+    (same frame, shear increment, forces and moments) without the energy sum and the
+    force sum; with check, the tensile / Mohr-Coulomb test too (breaks not handled:
+    nothing breaks in this scene)."""
+    broken = 0
+    for _ in range(n):
+        for b in range(bi.shape[0]):
+            i = bi[b]
+            j = bj[b]
+            dx = q[0, j] - q[0, i]
+            dy = q[1, j] - q[1, i]
+            d = np.sqrt(dx * dx + dy * dy)
+            inv = 1.0 / d
+            nx = dx * inv
+            ny = dy * inv
+            li = d * ratio_i[b]
+            lj = d - li
+            s = us[b] + ((v[0, j] - v[0, i]) * (-ny) + (v[1, j] - v[1, i]) * nx - li * v[2, i] - lj * v[2, j]) * dt
+            fn = kn[b] * (d - L0[b])
+            fs = ks[b] * s
+            if check:
+                a = area[b]
+                if fn >= sigma_t[b] * a or abs(fs) >= cohesion[b] * a - fn * tan_phi[b]:
+                    broken += 1
+            us[b] = s
+            fx = fn * nx - fs * ny
+            fy = fn * ny + fs * nx
+            f[0, i] += fx
+            f[1, i] += fy
+            f[0, j] -= fx
+            f[1, j] -= fy
+            f[2, i] += li * fs
+            f[2, j] += lj * fs
+    return broken
+
+
+def _copy(t):
+    return tuple(a.copy() if isinstance(a, np.ndarray) else a for a in t)
+
+
+def _best(f, *args, repeats=5):
+    """Minimum CPU time (process_time) of f(*args) over repeats, after one warm-up call.
+    CPU time, not wall time: on the shared machine a contended run's wall time counts the
+    other jobs' slices too."""
+    f(*args)
+    ts = []
+    for _ in range(repeats):
+        t0 = time.process_time()
+        f(*args)
+        ts.append(time.process_time() - t0)
+    return min(ts)
+
+
+def profile(sim, steps: int) -> dict:
+    """Seconds per step of each kernel, on copies of the simulation's arrays."""
+    P, BC, B, C, FR, EV = sim.kernel_args()
+    P, BC, B, C, EV = _copy(P), _copy(BC), _copy(B), _copy(C), _copy(EV)
+    FR = _copy(FR)
+    ledger, diag = sim.ledger.copy(), sim.diag.copy()
+    dt, mu, step = sim.dt, sim.material.mu, sim.step_count
+    out = {}
+    out["pair_step"] = _best(_loop_pair_step, steps, step, dt, P, B, C, FR, mu, EV, ledger, diag) / steps
+    out["bond_forces"] = _best(_loop_bonds, steps, step, dt, P, B, FR, mu, EV, ledger, diag) / steps
+    q, v, f = P[0], P[1], P[2]
+    bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi = B[:12]
+    out["lean_bonds"] = _best(_lean_bonds, steps, q, v, f, bi, bj, L0, ratio, kn, ks, us, dt, False,
+                              sigma_t, coh, tan_phi, area) / steps
+    out["lean_bonds_checked"] = _best(_lean_bonds, steps, q, v, f, bi, bj, L0, ratio, kn, ks, us, dt, True,
+                                      sigma_t, coh, tan_phi, area) / steps
+    out["contact_forces"] = _best(_loop_contacts, steps, dt, P, C, mu, ledger, diag) / steps
+    # integration moves the copies under frozen forces: harmless for timing
+    out["update_step"] = _best(_loop_update, steps, int(EV[2][0]), dt, P, BC, B, FR, EV, ledger, diag) / steps
+    out["integrate"] = _best(_loop_integrate, steps, dt, P, BC, ledger, diag) / steps
+    # the whole compiled step (dem.kernels.advance) as Simulation._advance calls it, on a copy
+    # of the simulation whose drift limit is off: one kernel call per timing, no rebuilds
+    twin = copy.deepcopy(sim)
+    twin.skin = np.inf
+    out["advance"] = _best(twin._advance, steps) / steps
+    # contact search: one rebuild (cell list + bond filter + history carry-over)
+    s = sim
+    saved = (dict(s.contact_arrays), s.q_ref.copy(), s.rebuilds, s.diag.copy())
+    out["rebuild_contacts_once"] = _best(s.rebuild_contacts)
+    s.contact_arrays, s.rebuilds = saved[0], saved[2]
+    s.q_ref[:], s.diag[:] = saved[1], saved[3]
+    return out
+
+
+def timed_run(pack, steps: int) -> dict:
+    sim = loaded_scene(pack)
+    sim.run(10)  # compile / load the cached kernels
+    r0 = sim.rebuilds
+    before = load()
+    t0, c0 = time.perf_counter(), time.process_time()
+    sim.run(steps)
+    sec, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return {"seconds": sec, "cpu_seconds": cpu, "seconds_per_step": sec / steps, "cpu_per_step": cpu / steps,
+            "bond_updates_per_second": sim.bonds.n * steps / sec,
+            "bond_updates_per_cpu_second": sim.bonds.n * steps / cpu,
+            "particle_steps_per_second": sim.n * steps / sec, "load_before": before, "load_after": load(),
+            "rebuilds": sim.rebuilds - r0, "sim": sim}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--particles", type=int, default=UCS_PARTICLES)
+    ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--no-profile", action="store_true")
+    ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    args = ap.parse_args(argv)
+
+    print(f"# bench_throughput: {uptime()}; NUMBA_NUM_THREADS={os.environ['NUMBA_NUM_THREADS']}")
+    print(f"# {revision()}; python {sys.version.split()[0]}, numpy {np.__version__}, numba {numba.__version__}")
+    t0 = time.perf_counter()
+    pack = ucs_pack(args.particles, args.seed)
+    print(f"packing: {pack.n} discs in {time.perf_counter() - t0:.1f} s")
+    runs = [timed_run(pack, args.steps) for _ in range(args.repeats)]
+    sim = runs[-1]["sim"]
+    nb, nc = int(sim.bonds.n), int(sim.contact_arrays["i"].size)
+    print(f"\nN = {sim.n}, bonds = {nb}, contact candidates = {nc}, dt = {sim.dt:.4g} s "
+          f"(0.8 dt_crit, dt_crit = {sim.dt_crit:.4g} s), {args.steps} steps per run\n")
+    print("| run | wall ms/step | bond-updates/s (wall) | particle-steps/s (wall) | CPU ms/step | "
+          "bond-updates/CPU-s | CPU/wall | contact rebuilds | load before | load after |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for k, r in enumerate(runs, 1):
+        print(f"| {k} | {1e3 * r['seconds_per_step']:.4f} | {r['bond_updates_per_second'] / 1e6:.2f} M | "
+              f"{r['particle_steps_per_second'] / 1e6:.2f} M | {1e3 * r['cpu_per_step']:.4f} | "
+              f"{r['bond_updates_per_cpu_second'] / 1e6:.2f} M | {r['cpu_seconds'] / r['seconds']:.2f} | "
+              f"{r['rebuilds']} | {r['load_before']} | {r['load_after']} |")
+    walls = [r["seconds_per_step"] for r in runs]
+    cpus = [r["cpu_per_step"] for r in runs]
+    med, cmed = statistics.median(walls), statistics.median(cpus)
+    summary = {"particles": sim.n, "bonds": nb, "contacts": nc, "steps": args.steps, "dt": sim.dt,
+               "dt_crit": sim.dt_crit, "wall_per_step": walls, "cpu_per_step": cpus,
+               "seconds_per_step_median": med, "cpu_per_step_median": cmed,
+               "bond_updates_per_second": nb / med, "bond_updates_per_cpu_second": nb / cmed,
+               "particle_steps_per_second": sim.n / med, "particle_steps_per_cpu_second": sim.n / cmed,
+               "rebuilds_per_run": runs[-1]["rebuilds"], "loads": [r["load_before"] for r in runs]}
+    print(f"| **median** | **{1e3 * med:.4f}** ({1e3 * min(walls):.4f} ... {1e3 * max(walls):.4f}) | "
+          f"**{nb / med / 1e6:.2f} M** | **{sim.n / med / 1e6:.2f} M** | **{1e3 * cmed:.4f}** | "
+          f"**{nb / cmed / 1e6:.2f} M** | | | | |")
+    print(f"\nper bond and step (whole step / bonds): {1e9 * med:.0f}/{nb} s = {1e9 * med / nb:.1f} ns wall, "
+          f"{1e9 * cmed / nb:.1f} ns CPU; the target 1e8 bond-updates/s is 10 ns: "
+          f"{med / (nb / 1e8):.2f}x (wall), {cmed / (nb / 1e8):.2f}x (CPU) short")
+
+    if not args.no_profile:
+        prof = profile(sim, args.steps)
+        summary["profile"] = prof
+        whole = cmed
+        rb = prof["rebuild_contacts_once"] * runs[-1]["rebuilds"] / args.steps
+        print(f"\nProfile (load {load()}): CPU time of each kernel in a compiled loop of {args.steps} calls, "
+              "best of 5, on copies of the arrays; shares of the median CPU time per step\n")
+        print("| part | CPU µs/step | share | ns per item |")
+        print("|---|---|---|---|")
+        zero = prof["pair_step"] - prof["bond_forces"] - prof["contact_forces"]
+        rows = [("bond_forces (normal + shear + moments, strength checks, energy)", prof["bond_forces"], nb, "bond"),
+                ("  what-if: intact-bond path only, no energy / force sums / strength test", prof["lean_bonds"],
+                 nb, "bond"),
+                ("  what-if: same + tensile / Mohr-Coulomb test", prof["lean_bonds_checked"], nb, "bond"),
+                ("contact_forces (unbonded candidates)", prof["contact_forces"], nc, "contact"),
+                ("zeroing f and call overhead (pair_step - bonds - contacts)", zero, sim.n, "particle"),
+                ("= pair_step", prof["pair_step"], nb, "bond"),
+                ("integrate (leapfrog, damping, KE, boundary work)", prof["integrate"], sim.n, "particle"),
+                ("= update_step (integrate + idle fracture bookkeeping)", prof["update_step"], sim.n, "particle"),
+                ("= advance (compiled step: pair_step + update_step + status)", prof["advance"], nb, "bond"),
+                (f"contact search: {1e3 * prof['rebuild_contacts_once']:.2f} ms x {runs[-1]['rebuilds']} "
+                 f"rebuilds / {args.steps} steps", rb, sim.n, "particle"),
+                ("Simulation.run (median CPU time above)", whole, nb, "bond")]
+        for name, t, cnt, unit in rows:
+            print(f"| {name} | {1e6 * t:.1f} | {100 * t / whole:.0f} % | {1e9 * t / max(cnt, 1):.1f} per {unit} |")
+        rest = whole - prof["advance"] - rb
+        print(f"| rest: Python between chunks, cache effects (run - advance - search) | {1e6 * rest:.1f} | "
+              f"{100 * rest / whole:.0f} % | |")
+    summary["uptime_end"] = uptime()
+    print(f"\n# end: {summary['uptime_end']}")
+    if args.json:
+        print(json.dumps(summary))
+
+
+if __name__ == "__main__":
+    main()
