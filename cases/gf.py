@@ -1,0 +1,196 @@
+"""`brittle gf`: back-analysis of the fracture energy G_f (paper.md section 4, steps 1-9).
+
+Scene (step 1): the notched direct-tension specimen of cases.size_objectivity, by default
+10 x 10 mm, mean radius 0.4 mm (165 discs), notch 0.2 W, top band pulled at 0.05 m/s
+(work within 1 % of 0.01 m/s), as 8 independent packings of thickness t/8 each (their
+mean: one packing's work of fracture scatters by about 30 % between seeds); the other
+strength inputs (sigma_t = 3 MPa, c = 9 MPa, phi = 30 deg) are fixed (step 2).
+Bond model: the softening bond by default, because its dissipation G_f A_c per
+separated bond makes W_c grow smoothly with G_f; 'correction' (the paper's
+kinetic-energy correction, undamped) is the alternative, whose work depends on G_f only
+through the bank it can pay.
+Experiment: --experiment CSV (calibration.gf.read_curve: displacement m, force N per m of
+thickness), or --synthetic-gf VALUE: a run with that G_f on packing seed 2 (the trials
+use seed 1; --experiment-seed, --seed), loaded to complete separation.
+Trials: --trials, or --gf-range LO HI with --n-trials geometric values; by default 0.5 ...
+2 x the synthetic G_f, or for an experiment 0.5 ... 2 x G0 = G_ref W_e / W_ref from one
+scouting run at G_ref = 50 J/m^2. The root is run once more: residual_work = W_c - W_e.
+Writes under --out: experiment.csv, trials.csv, curves.csv, gf.png, gf.json.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import asdict, replace
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+
+from brittle import checks
+from brittle.atomic import save_figure, write_json
+from calibration.gf import (Curve, Loading, back_analysis, check_curve, displacement_run, force_dropped,
+                            geometric_trials, read_curve, trial_work)
+from cases.size_objectivity import MATERIAL, MAX_OPENING, Specimen, notched_tension
+from coupling.output import write_csv
+
+BOND_MODELS = ("softening", "correction")
+SCENE = {"radius": 0.4e-3, "width": 0.01, "height": 0.01, "notch": 0.2, "velocity": 0.05, "copies": 8}
+TRIAL_SEED, EXPERIMENT_SEED = 1, 2
+G_REF = 50.0
+
+
+def scene(gf, *, radius, model, specimen, seed):
+    """Scene factory: (Simulation, pulled particles) for a trial G_f."""
+    return notched_tension(radius, model, gf=gf, specimen=specimen, seed=seed)
+
+
+def synthetic_experiment(factory, gf: float, velocity: float, samples: int = 1000):
+    """The synthetic test: factory(gf) loaded to complete separation (or MAX_OPENING w_f)."""
+    sim, loaded = factory(gf)
+    wf = 2.0 * gf / MATERIAL.tensile_strength
+    run = displacement_run(sim, loaded, Loading(velocity, MAX_OPENING * wf, samples), stop=force_dropped)
+    return check_curve(run["displacement"], run["force"], "synthetic experiment")
+
+
+def back_analyse(curve: Curve, factory, velocity: float, trials=None, *, degree=1, workers=2):
+    """Steps 3-9 for a curve and a factory; trials default to 0.5 ... 2 x a scouted G0."""
+    loading = Loading(velocity, float(curve.displacement[-1]), samples=1000)
+    d_range = (float(curve.displacement[0]), float(curve.displacement[-1]))
+    runner = partial(trial_work, factory, loading, d_range)
+    w_e = curve.work()
+    scout = None
+    if trials is None:
+        scout = runner(G_REF)
+        if scout["work"] <= 0:
+            raise checks.InputError(f"experiment: the scouting run at G_f = {G_REF:g} did no work over the "
+                                    f"curve's range {d_range}; give --trials or --gf-range")
+        trials = geometric_trials(G_REF * w_e / scout["work"])
+    res = back_analysis(runner, trials, w_e, degree=degree, workers=workers, verify=True)
+    res["scout"] = scout
+    return res
+
+
+def add_parser(sub):
+    p = sub.add_parser("gf", help="back-analysis of the fracture energy G_f", description=__doc__.splitlines()[0])
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--experiment", help="CSV of displacement (m), force (N per m of thickness)")
+    src.add_argument("--synthetic-gf", type=float, help="make the experiment by a run with this G_f (J/m^2)")
+    p.add_argument("--trials", type=float, nargs="+", help="trial G_f values (J/m^2)")
+    p.add_argument("--gf-range", type=float, nargs=2, metavar=("LO", "HI"), help="trial range (J/m^2)")
+    p.add_argument("--n-trials", type=int, default=5, help="trials in --gf-range (default %(default)s)")
+    p.add_argument("--fit", choices=("linear", "quadratic"), default="quadratic",
+                   help="least-squares fit of f(G_f) (default %(default)s)")
+    p.add_argument("--bond-model", choices=BOND_MODELS, default="softening", help="default %(default)s")
+    p.add_argument("--radius", type=float, default=SCENE["radius"], help="mean radius, m (default %(default)g)")
+    p.add_argument("--width", type=float, default=SCENE["width"], help="m (default %(default)g)")
+    p.add_argument("--height", type=float, default=SCENE["height"], help="m (default %(default)g)")
+    p.add_argument("--notch", type=float, default=SCENE["notch"], help="notch / width (default %(default)g)")
+    p.add_argument("--velocity", type=float, default=SCENE["velocity"], help="m/s (default %(default)g)")
+    p.add_argument("--copies", type=int, default=SCENE["copies"],
+                   help="independent packings averaged in one scene (default %(default)s)")
+    p.add_argument("--seed", type=int, default=TRIAL_SEED, help="packing seed of the trials (default %(default)s)")
+    p.add_argument("--experiment-seed", type=int, default=EXPERIMENT_SEED,
+                   help="packing seed of the synthetic experiment (default %(default)s)")
+    p.add_argument("--workers", type=int, default=2, help="parallel trial runs (default %(default)s)")
+    p.add_argument("--out", default="results/gf", help="output folder (default %(default)s)")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON line on stdout")
+    p.set_defaults(func=run)
+    return p
+
+
+def trial_values(args, synthetic):
+    if args.trials is not None and args.gf_range is not None:
+        raise checks.InputError("trials and gf_range: give one of them")
+    if args.trials is not None:
+        return [checks.positive("trials", g) for g in args.trials]
+    if args.gf_range is not None:
+        lo, hi = (checks.positive("gf_range", g) for g in args.gf_range)
+        if hi <= lo:
+            raise checks.InputError(f"gf_range={args.gf_range!r}; allowed: LO < HI")
+        return [float(g) for g in np.geomspace(lo, hi, checks.positive_int("n_trials", args.n_trials, 2))]
+    return geometric_trials(synthetic, n=args.n_trials) if synthetic is not None else None
+
+
+def plot(path, res, curve: Curve):
+    """f against G_f with the fit and the root; force-displacement of experiment and trials."""
+    from matplotlib.figure import Figure
+
+    fit, rows = res["fit"], res["trials"]
+    fig = Figure(figsize=(11, 4.4))
+    a, b = fig.subplots(1, 2)
+    g = np.array([r["gf"] for r in rows])
+    gg = np.linspace(g.min(), g.max(), 200)
+    a.plot(g, [r["f"] for r in rows], "o", label="trials")
+    a.plot(gg, np.polyval(fit.coefficients, gg), "-", label=f"degree-{fit.degree} fit, R² = {fit.r2:.4f}")
+    a.axhline(0.0, color="k", lw=0.8)
+    a.axvline(fit.gf, color="tab:red", ls="--", label=f"G_f = {fit.gf:.4g} J/m²")
+    a.axvspan(*fit.bracket, color="tab:red", alpha=0.1, label="bracket")
+    a.set_xlabel("trial G_f (J/m²)")
+    a.set_ylabel("f = W_c − W_e (J/m)")
+    b.plot(curve.displacement * 1e6, curve.force * 1e-3, "k-", lw=2, label="experiment")
+    for r in rows:
+        b.plot(r["curve"]["displacement"] * 1e6, r["curve"]["force"] * 1e-3, lw=0.8, label=f"G_f = {r['gf']:.3g}")
+    b.set_xlabel("displacement (µm)")
+    b.set_ylabel("force (kN/m)")
+    for ax in (a, b):
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return save_figure(fig, path, dpi=150)
+
+
+def run(args) -> dict:
+    t0 = time.perf_counter()
+    specimen = replace(Specimen(), width=checks.positive("width", args.width),
+                       height=checks.positive("height", args.height),
+                       notch=checks.in_range("notch", args.notch, 0.0, 1.0, hi_open=True),
+                       copies=checks.positive_int("copies", args.copies))
+    velocity = checks.positive("velocity", args.velocity)
+    common = dict(radius=checks.positive("radius", args.radius), model=args.bond_model, specimen=specimen)
+    synthetic = None if args.synthetic_gf is None else checks.positive("synthetic_gf", args.synthetic_gf)
+    trials = trial_values(args, synthetic)
+    if synthetic is None:
+        curve = read_curve(args.experiment)
+    else:
+        print(f"gf: synthetic experiment, G_f = {synthetic:g} J/m^2 on seed {args.experiment_seed}", file=sys.stderr)
+        curve = synthetic_experiment(partial(scene, seed=args.experiment_seed, **common), synthetic, velocity)
+    res = back_analyse(curve, partial(scene, seed=args.seed, **common), velocity, trials,
+                       degree=1 if args.fit == "linear" else 2, workers=args.workers)
+    fit = res["fit"]
+    out = Path(args.out)
+    keys = ("gf", "work", "f", "peak_force", "curve_work", "residual_fraction")
+    files = {"experiment": write_csv(out / "experiment.csv", {"displacement": curve.displacement,
+                                                              "force": curve.force}),
+             "trials": write_csv(out / "trials.csv", {k: [r[k] for r in res["trials"]] for k in keys})}
+    cols = {k: np.concatenate([r["curve"][k] if k != "gf" else np.full(r["curve"]["force"].size, r["gf"])
+                               for r in res["trials"]]) for k in ("gf", "displacement", "force", "boundary_work")}
+    files["curves"] = write_csv(out / "curves.csv", cols)
+    files["plot"] = plot(out / "gf.png", res, curve)
+    ver = res["verification"]
+    summary = {
+        "gf": fit.gf, "bracket": list(fit.bracket), "fit_r2": fit.r2, "fit_degree": fit.degree,
+        "fit_coefficients": list(fit.coefficients), "w_e": res["w_e"],
+        "trials": [{k: r[k] for k in keys} for r in res["trials"]],
+        "residual_work": res["residual_work"], "residual_work_fraction": res["residual_work"] / res["w_e"],
+        "verification_residual_fraction": ver["residual_fraction"],
+        "ledger_residual_max": max(abs(r["residual_fraction"]) for r in res["trials"]),
+        "bond_model": args.bond_model, "scene": {**asdict(specimen), "radius": common["radius"],
+                                                 "velocity": velocity, "trial_seed": args.seed},
+        "experiment": args.experiment, "synthetic_gf": synthetic,
+        "experiment_seed": None if synthetic is None else args.experiment_seed,
+        "gf_error": None if synthetic is None else fit.gf / synthetic - 1.0,
+        "scout": None if res["scout"] is None else {"gf": G_REF, "work": res["scout"]["work"]},
+        "files": {k: str(v) for k, v in files.items()}, "wall_time": time.perf_counter() - t0,
+    }
+    write_json(out / "gf.json", summary)
+    print("| G_f (J/m²) | W_c (J/m) | f = W_c − W_e (J/m) | peak force (kN/m) | ledger residual |\n"
+          "|---|---|---|---|---|")
+    for r in res["trials"]:
+        print(f"| {r['gf']:.4g} | {r['work']:.5g} | {r['f']:+.4g} | {r['peak_force'] * 1e-3:.4g} | "
+              f"{r['residual_fraction']:+.2e} |")
+    err = "" if synthetic is None else f" (synthetic {synthetic:g}: {summary['gf_error']:+.2%})"
+    print(f"\nW_e = {res['w_e']:.5g} J/m; G_f = {fit.gf:.5g} J/m^2{err}, bracket {fit.bracket}, "
+          f"R^2 = {fit.r2:.5f}; at the root W_c - W_e = {res['residual_work']:+.4g} J/m "
+          f"({summary['residual_work_fraction']:+.2%})")
+    return summary

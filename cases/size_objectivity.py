@@ -1,0 +1,360 @@
+"""Size objectivity of the fracture energy (paper.md section 3, theory-notes 'Energy of a
+breaking bond'): a notched direct-tension specimen at several resolutions and bond models.
+
+Specimen W x H (default 20 x 20 mm, t = 1 m): random packing of discs with mean radius r
+(radii uniform, std/mean = 0.15), area fraction 0.85, baseline springs. Bottom band
+(2 r thick) clamped; top band clamped in x and theta and pulled along +y at velocity v,
+ramped over 5 elastic-wave transits of H. Notch: the bonds crossing y = H/2 at
+x < 0.2 W are cut (they act as frictional contacts), ligament L = 0.8 W.
+Bond models: 'brittle' (linear to sigma_t, released), 'correction' (the paper's
+kinetic-energy correction with its bank), 'softening' (linear softening to
+w_f = 2 G_f / sigma_t). A run ends at complete separation (boundary force below 2 % of
+its peak over 10 samples after the peak) or at 12 w_f of displacement.
+
+Measures (A_b: sum of A_c over the bonds broken during the run, L t: ligament area):
+    D_frac / A_b           fracture dissipation booked per broken area
+    (D_frac + bank) / A_b  what the correction really took (bank = - energy still owed)
+    (W - U_end) / (L t)    work of fracture: boundary work minus the elastic energy left
+For the brittle bond theory gives D_frac / A_b ~ U/A = sigma_t^2 r / E (grows with r).
+For the softening bond each separated bond dissipates G_f A_c exactly; bonds that soften
+without separating add sigma_t A_c (w - w^2 / (2 w_f)) each (reported as 'diffuse').
+
+    python -m cases.size_objectivity --out DIR [--json]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from brittle import checks
+from brittle.atomic import save_figure, write_json, write_text
+from calibration.gf import Loading, displacement_run, force_dropped, run_all
+from coupling.output import write_csv
+from dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE, baseline_stiffness, install_bonds
+from dem.material import Material
+from dem.packing import random_packing
+from dem.simulation import Simulation
+
+MODELS = {"brittle": {"bond_model": "brittle", "fracture_correction": False},
+          "correction": {"bond_model": "brittle", "fracture_correction": True},
+          "softening": {"bond_model": "softening", "fracture_correction": False}}
+# Cundall local damping for quasi-static loading; none with the correction, whose ledger is
+# exact only without damping (the bank takes the kinetic energy damping would take).
+DAMPING = {"brittle": 0.7, "correction": 0.0, "softening": 0.7}
+MATERIAL = Material(E=30e9, nu=0.2, rho=2500.0, tensile_strength=3e6, cohesion=9e6, friction_angle=30.0,
+                    fracture_energy=50.0)
+RADII = (1.0e-3, 0.5e-3, 0.25e-3)
+SEPARATION_FRACTION, SEPARATION_WINDOW = 0.02, 10
+MAX_OPENING = 12.0  # run limit in w_f
+
+
+@dataclass(frozen=True)
+class Specimen:
+    """Notched direct-tension specimen: box [m], notch length as a fraction of the width,
+    packing (area fraction, radius std/mean), clamped bands (in mean radii), the ramp of
+    the loading velocity (in elastic-wave transits of the height), and `copies`: that many
+    independent packings side by side (seeds seed + 1000 k), each of thickness t/copies, so
+    that forces and energies are their mean per thickness t."""
+
+    width: float = 0.02
+    height: float = 0.02
+    notch: float = 0.2
+    area_fraction: float = 0.85
+    spread: float = 0.15
+    band: float = 2.0
+    ramp_transits: float = 5.0
+    copies: int = 1
+
+    @property
+    def ligament(self) -> float:
+        return (1.0 - self.notch) * self.width
+
+
+def notch_bonds(x, y, bonds, height: float, length: float) -> np.ndarray:
+    """Bonds whose segment crosses the line y = H/2 at x < length."""
+    yi, yj = y[bonds.i] - 0.5 * height, y[bonds.j] - 0.5 * height
+    cross = yi * yj < 0
+    xc = x[bonds.i] - yi * (x[bonds.j] - x[bonds.i]) / np.where(cross, yj - yi, 1.0)
+    return cross & (xc < length)
+
+
+def notched_tension(radius: float, model: str = "softening", *, gf: float | None = None,
+                    specimen: Specimen = Specimen(), material: Material = MATERIAL, seed: int = 1,
+                    local_damping: float | None = None):
+    """The scene: (Simulation, indices of the top bands to be pulled along +y). gf replaces
+    the material's fracture energy; local_damping defaults to DAMPING[model]."""
+    checks.positive("radius", radius)
+    model = checks.choice("model", model, tuple(MODELS))
+    s = specimen
+    k = checks.positive_int("copies", s.copies)
+    material = replace(material, thickness=material.thickness / k,
+                       fracture_energy=material.fracture_energy if gf is None else checks.positive("gf", gf))
+    n = int(round(s.area_fraction * s.width * s.height / (np.pi * radius**2 * (1 + s.spread**2))))
+    pitch = s.width + 4.0 * radius  # copies never touch: no bonds or contacts between them
+    packs = [random_packing(n, s.width, s.height, radius=radius, std=s.spread * radius, seed=seed + 1000 * c)
+             for c in range(k)]
+    x = np.concatenate([p.x + c * pitch for c, p in enumerate(packs)])
+    y, r = np.concatenate([p.y for p in packs]), np.concatenate([p.r for p in packs])
+    copy = np.repeat(np.arange(k), n)
+    bonds = install_bonds(x, y, r, packs[0].default_gap, material.thickness)
+    baseline_stiffness(bonds, material)
+    bonds.set_strength(material)
+    bonds.state[notch_bonds(x - copy * pitch, y, bonds, s.height, s.notch * s.width)] = BROKEN_TENSILE
+    damping = DAMPING[model] if local_damping is None else local_damping
+    sim = Simulation(x, y, r, bonds, material, local_damping=damping, **MODELS[model])
+    band = s.band * radius
+    low = np.array([p.y.min() for p in packs])[copy] + band
+    high = np.array([p.y.max() for p in packs])[copy] - band
+    sim.fix(y < low)
+    top = np.flatnonzero(y > high)
+    sim.fix(top, dofs=("x", "theta"))
+    sim.ramp_steps = int(s.ramp_transits * s.height / np.sqrt(material.E / material.rho) / sim.dt)
+    return sim, top
+
+
+def softening_dissipation(bonds) -> np.ndarray:
+    """Energy each bond's softening has dissipated: sigma_t A (w - w^2 / (2 w_f))."""
+    wf = 2.0 * bonds.gf / bonds.sigma_t
+    w = np.minimum(bonds.w, wf)
+    return bonds.sigma_t * bonds.area * (w - w**2 / (2.0 * wf))
+
+
+def measure(radius: float, model: str, velocity: float = 0.01, *, specimen: Specimen = Specimen(),
+            material: Material = MATERIAL, seed: int = 1, local_damping: float | None = None) -> dict:
+    """Load one specimen to complete separation and measure its fracture energy (module
+    docstring); returns one table row with the whole ledger and the curve."""
+    t0 = time.perf_counter()
+    sim, top = notched_tension(radius, model, specimen=specimen, material=material, seed=seed,
+                               local_damping=local_damping)
+    wf = 2.0 * material.fracture_energy / material.tensile_strength
+    run = displacement_run(sim, top, Loading(velocity, MAX_OPENING * wf, samples=2000),
+                           stop=lambda F: force_dropped(F, SEPARATION_FRACTION, SEPARATION_WINDOW))
+    e = run["energy"]
+    brk = sim.breaks()
+    a_b = float(brk.area.sum())
+    lig = specimen.ligament * material.thickness
+    u_end = e["bond_energy"] + e["contact_energy"]
+    soft = softening_dissipation(sim.bonds) if model == "softening" else np.zeros(sim.bonds.n)
+    separated, sheared = brk.bond[brk.mode == BROKEN_TENSILE], brk.bond[brk.mode == BROKEN_SHEAR]
+    intact = sim.bonds.state == 0
+    row = {
+        "model": model, "radius": radius, "velocity": velocity, "local_damping": sim.local_damping,
+        "particles": sim.n, "bonds": int(sim.bonds.n), "dt": sim.dt, "steps": sim.step_count,
+        "separated": run["stopped"], "displacement": float(run["displacement"][-1]),
+        "peak_force": float(run["force"].max()), "breaks": int(brk.bond.size),
+        "shear_breaks": int(np.count_nonzero(brk.mode == BROKEN_SHEAR)), "broken_area": a_b,
+        "broken_per_ligament": a_b / lig,
+        "crack_spread": float(brk.y.std() / radius) if brk.y.size else 0.0,
+        "crack_offset": float((brk.y.mean() - 0.5 * specimen.height) / radius) if brk.y.size else 0.0,
+        "end_force": float(run["force"][-1] / run["force"].max()),
+        "dfrac_per_area": e["fracture_dissipation"] / a_b if a_b else float("nan"),
+        "paid_per_area": (e["fracture_dissipation"] + e["bank"]) / a_b if a_b else float("nan"),
+        "released_per_area": float(brk.released.sum()) / a_b if a_b else float("nan"),
+        "brittle_theory": material.tensile_strength**2 * radius / material.E,
+        "separated_bonds_per_area": (float(soft[separated].sum() / sim.bonds.area[separated].sum())
+                                     if separated.size and model == "softening" else float("nan")),
+        "separated_dissipation": float(soft[separated].sum()),
+        "shear_dissipation": float(soft[sheared].sum() + brk.released[brk.mode == BROKEN_SHEAR].sum()),
+        "diffuse_dissipation": float(soft[intact].sum()),
+        "softened_intact": int(np.count_nonzero(intact & (sim.bonds.w > 0))),
+        "work_of_fracture": (e["boundary_work"] - u_end) / lig,
+        "elastic_left": u_end, "damping_share": e["damping_dissipation"] / e["boundary_work"],
+        **{k: e[k] for k in e}, "wall": time.perf_counter() - t0,
+        "curve": {k: run[k] for k in ("displacement", "force", "boundary_work")},
+    }
+    return row
+
+
+def _measure_case(case: dict) -> dict:
+    return measure(**case)
+
+
+def study(radii=RADII, models=tuple(MODELS), velocity: float = 0.01, *, specimen: Specimen = Specimen(),
+          material: Material = MATERIAL, seed: int = 1, local_damping: float | None = None,
+          rate_check: bool = True, workers: int = 2) -> dict:
+    """Every (model, radius) at `velocity`, and with rate_check every model on the coarsest
+    radius at velocity/2. Returns rows and rate_check rows (the coarsest at v and v/2)."""
+    radii = sorted((checks.positive("radius", r) for r in radii), reverse=True)
+    for m in models:
+        checks.choice("model", m, tuple(MODELS))
+    common = dict(specimen=specimen, material=material, seed=seed, local_damping=local_damping)
+    cases = [dict(radius=r, model=m, velocity=velocity, **common) for m in models for r in radii]
+    slow = [dict(radius=radii[0], model=m, velocity=0.5 * velocity, **common) for m in models] if rate_check else []
+    runs = cases + slow
+    rows = run_all(_measure_case, runs, workers, weights=[1.0 / (c["radius"] ** 3 * c["velocity"]) for c in runs],
+                   desc="size objectivity")
+    main, halved = rows[:len(cases)], rows[len(cases):]
+    pairs = [(next(r for r in main if r["model"] == s["model"] and r["radius"] == s["radius"]), s) for s in halved]
+    return {"rows": main, "rate_check": [rate_row(a, b) for a, b in pairs]}
+
+
+def rate_row(fast: dict, slow: dict) -> dict:
+    """Relative change of the measures when the velocity is halved."""
+    out = {"model": fast["model"], "radius": fast["radius"], "velocity": fast["velocity"]}
+    for k in ("peak_force", "dfrac_per_area", "paid_per_area", "work_of_fracture"):
+        out[k] = fast[k]
+        out[k + "_halved"] = slow[k]
+        out[k + "_change"] = slow[k] / fast[k] - 1.0 if fast[k] else float("nan")
+    out["residual_fraction_halved"] = slow["residual_fraction"]
+    out["separated_halved"] = slow["separated"]
+    return out
+
+
+TABLE = (("model", "model", "{}"), ("r̄ (mm)", "radius", "{:.3g}"), ("N", "particles", "{}"),
+         ("breaks (shear)", None, None), ("A_b / L t", "broken_per_ligament", "{:.2f}"),
+         ("D_frac / A_b (N/m)", "dfrac_per_area", "{:.4g}"), ("(D_frac + bank) / A_b", "paid_per_area", "{:.4g}"),
+         ("(W − U) / L t (N/m)", "work_of_fracture", "{:.4g}"), ("W (J/m)", "boundary_work", "{:.4g}"),
+         ("D_damp / W", "damping_share", "{:.1%}"), ("residual / W", "residual_fraction", "{:+.2e}"),
+         ("separated", "separated", "{}"))
+# where the energy went (J/m): D_frac split for the softening bond, the bank, the other sinks
+LEDGER_TABLE = (("model", "model", "{}"), ("r̄ (mm)", "radius", "{:.3g}"),
+                ("D_frac", "fracture_dissipation", "{:.4g}"),
+                ("separated bonds", "separated_dissipation", "{:.4g}"), ("shear breaks", "shear_dissipation", "{:.4g}"),
+                ("diffuse (intact, softened)", "diffuse_dissipation", "{:.4g}"), ("bank", "bank", "{:.4g}"),
+                ("D_damp", "damping_dissipation", "{:.4g}"), ("D_fric", "friction_dissipation", "{:.3g}"),
+                ("K_end", "kinetic_energy", "{:.2g}"), ("U_end", "elastic_left", "{:.3g}"),
+                ("residual", "residual", "{:+.2e}"), ("crack offset / r̄", "crack_offset", "{:+.1f}"),
+                ("F_end / F_peak", "end_force", "{:.3f}"), ("u_end (µm)", "displacement", "{:.1f}"))
+
+
+def markdown(rows, columns=TABLE) -> str:
+    """A table, one line per run (columns: header, row key, format; key None: breaks (shear))."""
+    head = "| " + " | ".join(t[0] for t in columns) + " |\n|" + "---|" * len(columns) + "\n"
+    scale = {"radius": 1e3, "displacement": 1e6}
+    lines = []
+    for r in rows:
+        cells = [f"{r['breaks']} ({r['shear_breaks']})" if key is None
+                 else fmt.format(r[key] * scale[key] if key in scale else r[key]) for _, key, fmt in columns]
+        lines.append("| " + " | ".join(cells) + " |")
+    return head + "\n".join(lines) + "\n"
+
+
+def rate_markdown(rows) -> str:
+    head = ("| model | r̄ (mm) | v (m/s) | peak force change | D_frac/A_b change | (D_frac+bank)/A_b change "
+            "| (W−U)/L t: v → v/2 (N/m) |\n|---|---|---|---|---|---|---|\n")
+    return head + "\n".join(
+        f"| {r['model']} | {r['radius'] * 1e3:.3g} | {r['velocity']:g} | {r['peak_force_change']:+.1%} | "
+        f"{r['dfrac_per_area_change']:+.1%} | {r['paid_per_area_change']:+.1%} | "
+        f"{r['work_of_fracture']:.4g} → {r['work_of_fracture_halved']:.4g} |" for r in rows) + "\n"
+
+
+def report(res) -> str:
+    """The three markdown tables: measures, ledger, rate halving."""
+    text = markdown(res["rows"]) + "\nLedger at the end of each run (J/m):\n\n" + markdown(res["rows"], LEDGER_TABLE)
+    if res["rate_check"]:
+        text += "\nRate halving on the coarsest resolution:\n\n" + rate_markdown(res["rate_check"])
+    return text
+
+
+def plot(path, rows, gf: float, material: Material = MATERIAL):
+    """Three panels: D_frac / A_b and (D_frac + bank) / A_b against r; work of fracture per
+    ligament area against r; force-displacement curves."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(15, 4.6))
+    ax = fig.subplots(1, 3)
+    colours = {"brittle": "tab:red", "correction": "tab:blue", "softening": "tab:green"}
+    styles = ["-", "--", ":", "-."]
+    radii = sorted({r["radius"] for r in rows})
+    for m in MODELS:
+        rr = sorted((r for r in rows if r["model"] == m), key=lambda r: r["radius"])
+        if not rr:
+            continue
+        x = [r["radius"] * 1e3 for r in rr]
+        ax[0].plot(x, [r["dfrac_per_area"] for r in rr], "o-", color=colours[m], label=f"{m}: D_frac/A_b")
+        if m == "correction":
+            ax[0].plot(x, [r["paid_per_area"] for r in rr], "s--", color=colours[m], label="correction: paid")
+        if m == "softening":
+            ax[0].plot(x, [r["separated_bonds_per_area"] for r in rr], "^--", color=colours[m],
+                       label="softening: separated bonds")
+        ax[1].plot(x, [r["work_of_fracture"] for r in rr], "o-", color=colours[m], label=m)
+        for r in rr:
+            c = r["curve"]
+            ax[2].plot(c["displacement"] * 1e6, c["force"] * 1e-3, styles[radii.index(r["radius"]) % 4],
+                       color=colours[m], lw=1, label=f"{m} r̄={r['radius'] * 1e3:g} mm")
+    rs = np.array([min(radii), max(radii)]) * 1e3
+    ax[0].plot(rs, material.tensile_strength**2 * rs * 1e-3 / material.E, "k:", label="σ_t² r/E")
+    ticks = [r * 1e3 for r in radii]
+    for a in ax[:2]:
+        a.axhline(gf, color="grey", lw=0.8, ls="--", label=f"G_f = {gf:g} N/m")
+        a.set_xscale("log")
+        a.set_xticks(ticks, [f"{t:g}" for t in ticks])
+        a.minorticks_off()
+        a.set_xlabel("mean radius r̄ (mm)")
+    ax[0].set_yscale("log")
+    ax[0].set_ylabel("fracture energy per broken area (N/m)")
+    ax[1].set_ylabel("(W − U_end) / ligament area (N/m)")
+    ax[2].set_xlabel("top displacement (µm)")
+    ax[2].set_ylabel("boundary force (kN/m)")
+    for a in ax:
+        a.legend(fontsize=6)
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    return save_figure(fig, path, dpi=150)
+
+
+def write_outputs(out: Path, res: dict, gf: float) -> dict:
+    rows = res["rows"]
+    scalar = [k for k, v in rows[0].items() if k != "curve" and not isinstance(v, dict)]
+    text = "\n".join([",".join(scalar)] + [",".join(str(r[k]) for k in scalar) for r in rows]) + "\n"
+    files = {"table": write_text(out / "size_objectivity.csv", text)}
+    curves = [np.column_stack([np.full(r["curve"]["force"].size, k), np.full(r["curve"]["force"].size, r["radius"]),
+                               r["curve"]["displacement"], r["curve"]["force"], r["curve"]["boundary_work"]])
+              for k, r in enumerate(rows)]
+    c = np.vstack(curves)
+    files["curves"] = write_csv(out / "curves.csv", {"run": c[:, 0], "radius": c[:, 1], "displacement": c[:, 2],
+                                                     "force": c[:, 3], "boundary_work": c[:, 4]})
+    if res["rate_check"]:
+        keys = list(res["rate_check"][0])
+        files["rate_check"] = write_text(out / "rate_check.csv", "\n".join(
+            [",".join(keys)] + [",".join(str(r[k]) for k in keys) for r in res["rate_check"]]) + "\n")
+    files["plot"] = plot(out / "size_objectivity.png", rows, gf)
+    files["markdown"] = write_text(out / "size_objectivity.md", report(res))
+    return {k: str(v) for k, v in files.items()}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m cases.size_objectivity", description=__doc__.splitlines()[0])
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--radii", type=float, nargs="+", default=[r * 1e3 for r in RADII], help="mean radii, mm")
+    p.add_argument("--models", nargs="+", default=list(MODELS), choices=list(MODELS))
+    p.add_argument("--velocity", type=float, default=0.01, help="top velocity, m/s (default %(default)g)")
+    p.add_argument("--gf", type=float, default=MATERIAL.fracture_energy, help="G_f, J/m^2 (default %(default)g)")
+    p.add_argument("--damping", type=float, default=None,
+                   help="local damping for every model (default: 0.7 brittle and softening, 0 correction)")
+    p.add_argument("--width", type=float, default=Specimen.width, help="m (default %(default)g)")
+    p.add_argument("--height", type=float, default=Specimen.height, help="m (default %(default)g)")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--no-rate-check", action="store_true", help="skip the velocity halving on the coarsest")
+    p.add_argument("--json", action="store_true", help="print a JSON summary as the last stdout line")
+    args = p.parse_args(argv)
+    t0 = time.perf_counter()
+    try:
+        material = replace(MATERIAL, fracture_energy=checks.positive("gf", args.gf))
+        specimen = Specimen(width=checks.positive("width", args.width), height=checks.positive("height", args.height))
+        res = study([r * 1e-3 for r in args.radii], args.models, checks.positive("velocity", args.velocity),
+                    specimen=specimen, material=material, seed=args.seed, local_damping=args.damping,
+                    rate_check=not args.no_rate_check, workers=args.workers)
+        files = write_outputs(Path(args.out), res, args.gf)
+    except checks.InputError as exc:
+        print(f"size_objectivity: error: {exc}", file=sys.stderr)
+        return 2
+    print(report(res))
+    summary = {"rows": [{k: v for k, v in r.items() if k != "curve"} for r in res["rows"]],
+               "rate_check": res["rate_check"], "specimen": asdict(specimen), "gf": args.gf, "files": files,
+               "wall_time": time.perf_counter() - t0}
+    write_json(Path(args.out) / "size_objectivity.json", summary)
+    if args.json:
+        print(json.dumps(summary, sort_keys=True, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
