@@ -276,18 +276,15 @@ def back_analysis(runner, trials, w_e: float, *, degree: int = 1, workers: int =
     w_e = float(w_e)
     if not math.isfinite(w_e):
         raise InputError(f"W_e={w_e!r}; allowed: a finite work in J/m")
-    results = run_all(runner, gfs, workers, weights=gfs, desc="G_f trials")
-    rows = []
-    for g, r in zip(gfs, results):
-        row = dict(r) if isinstance(r, dict) else {"work": float(r)}
-        row.update(gf=g, f=row["work"] - w_e)
-        rows.append(row)
+
+    def row(g, r):
+        out = dict(r) if isinstance(r, dict) else {"work": float(r)}
+        out.update(gf=g, f=out["work"] - w_e)
+        return out
+
+    rows = [row(g, r) for g, r in zip(gfs, run_all(runner, gfs, workers, weights=gfs, desc="G_f trials"))]
     fit = fit_root([r["gf"] for r in rows], [r["f"] for r in rows], degree)
-    check = None
-    if verify:
-        r = runner(fit.gf)
-        check = dict(r) if isinstance(r, dict) else {"work": float(r)}
-        check.update(gf=fit.gf, f=check["work"] - w_e)
+    check = row(fit.gf, runner(fit.gf)) if verify else None
     return {"fit": fit, "trials": rows, "w_e": w_e, "verification": check,
             "residual_work": None if check is None else check["f"]}
 
