@@ -55,10 +55,10 @@ def solve_supported(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, *, rtol: f
     """Solve K u = f with u = 0 on the DOFs flagged in `fixed`.
 
     DOFs without stiffness (e.g. rotations when ks = 0, unbonded particles) carry no
-    energy and are held at zero. If the rest is singular or nearly so (mechanisms: the
-    plain solve leaves a residual above rtol) it is regularised by 1e-12 mean(diag K)
-    and the solution refined against the plain K; a load that drives a mechanism still
-    leaves a residual and is refused.
+    energy and are held at zero. The rest is factorised once with a regularisation
+    1e-12 mean(diag K) and the solution refined against the plain K (mechanisms such as
+    dangling discs stay at rest); a load that drives a mechanism leaves a residual and
+    is refused.
     Returns u (with zeros on fixed DOFs) and the reactions r = K u - f on fixed DOFs.
     """
     K = sp.csr_matrix(K)
@@ -72,25 +72,16 @@ def solve_supported(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, *, rtol: f
     Kff = K[free][:, free].tocsc()
     ff = f[free]
     fnorm = np.linalg.norm(ff)
-
-    def residual(uf):
-        if not np.all(np.isfinite(uf)):
-            return np.inf, None
-        res = Kff @ uf - ff
-        return np.linalg.norm(res) / (fnorm if fnorm > 0 else 1.0), res
-
-    try:
-        uf = spla.splu(Kff, permc_spec="COLAMD").solve(ff)
-        rel, res = residual(uf)
-    except RuntimeError:  # exactly singular
-        rel = np.inf
-    if rel > rtol:  # singular or nearly so (mechanisms): regularise, then refine
-        eps = 1e-12 * Kff.diagonal().mean()
-        lu = spla.splu((Kff + eps * sp.identity(free.size, format="csc")).tocsc(), permc_spec="COLAMD")
-        uf = lu.solve(ff)
-        for _ in range(3):  # iterative refinement removes the regularisation error eps*u
-            uf = uf - lu.solve(Kff @ uf - ff)
-        rel, res = residual(uf)
+    # one factorisation of K + eps I and iterative refinement against the plain K: exact
+    # for a regular K, and dangling discs or rattlers (mechanisms no load drives) do not
+    # need a second try
+    eps = 1e-12 * Kff.diagonal().mean()
+    lu = spla.splu((Kff + eps * sp.identity(free.size, format="csc")).tocsc(), permc_spec="COLAMD")
+    uf = lu.solve(ff)
+    for _ in range(3):
+        uf = uf - lu.solve(Kff @ uf - ff)
+    res = Kff @ uf - ff if np.all(np.isfinite(uf)) else None
+    rel = np.inf if res is None else np.linalg.norm(res) / (fnorm if fnorm > 0 else 1.0)
     if rel > rtol:
         worst = free[np.argmax(np.abs(res))] if res is not None else free[0]
         raise MechanismError(
