@@ -52,6 +52,7 @@ from cases.ucs import UCS_RMAX, ucs_pack  # noqa: E402
 from dem.bonds import Bonds, install_bonds  # noqa: E402
 from dem.material import Material  # noqa: E402
 from dem.simulation import Simulation  # noqa: E402
+from machine import load, revision, uptime  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PEERS = Path(os.environ.get("PEERS_DIR", ROOT.parent / "shared" / "peers"))
@@ -64,31 +65,6 @@ DT = 2.0e-8
 BAND = 8.44e-4       # in.bpm_load: rows within 0.844 mm of the lowest / highest centre
 SKIN = 5.0e-5        # in.bpm_load: neighbor 5.0e-5 bin
 STYLES = ("spring", "rotational")
-
-
-def load() -> str:
-    return "/".join(f"{v:.2f}" for v in os.getloadavg())
-
-
-def revision() -> str:
-    """HEAD of the repository, and whether the library folders have uncommitted changes."""
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    try:
-        head = subprocess.run(["git", "-C", root, "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--", "dem", "coupling", "fem", "cases"],
-                               capture_output=True, text=True, check=True).stdout.split("\n")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown revision"
-    changed = [ln[3:] for ln in dirty if ln.strip()]
-    return f"git {head}" + (f" + uncommitted changes in {', '.join(changed)}" if changed else "")
-
-
-def uptime() -> str:
-    try:
-        return subprocess.run(["uptime"], capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return f"load average: {load()}"
 
 
 # ----- LAMMPS data files ------------------------------------------------------------------

@@ -38,7 +38,6 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
 import statistics  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 
@@ -50,43 +49,11 @@ from cases.ucs import UCS_HEIGHT, UCS_PARTICLES, UCS_WIDTH, ucs_pack  # noqa: E4
 from coupling.platens import PlatenSpec  # noqa: E402
 from coupling.scene import Pressure, calibration_scene  # noqa: E402
 from dem.packing import Packing, hex_lattice, radius_for_area_fraction, random_packing  # noqa: E402
+from machine import load, revision, uptime, clock, since  # noqa: E402
 
 DYNAMIC_N = (3000, 6000, 13097, 25000, 50000, 100000, 200000)
 STATIC_N = (3000, 6000, 13097, 25000, 50000, 100000, 200000)
 JITTER = 0.005  # of the lattice spacing
-
-
-def load() -> str:
-    return "/".join(f"{v:.2f}" for v in os.getloadavg())
-
-
-def revision() -> str:
-    """HEAD of the repository, and whether the library folders have uncommitted changes."""
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    try:
-        head = subprocess.run(["git", "-C", root, "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--", "dem", "coupling", "fem", "cases"],
-                               capture_output=True, text=True, check=True).stdout.split("\n")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown revision"
-    changed = [ln[3:] for ln in dirty if ln.strip()]
-    return f"git {head}" + (f" + uncommitted changes in {', '.join(changed)}" if changed else "")
-
-
-def uptime() -> str:
-    try:
-        return subprocess.run(["uptime"], capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return f"load average: {load()}"
-
-
-def clock():
-    return time.perf_counter(), time.process_time()
-
-
-def since(t):
-    return time.perf_counter() - t[0], time.process_time() - t[1]
 
 
 def jittered(p: Packing, seed=1) -> Packing:

@@ -33,9 +33,7 @@ for _v in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_
 import argparse  # noqa: E402
 import json  # noqa: E402
 import statistics  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
-import time  # noqa: E402
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
@@ -43,39 +41,7 @@ import numpy as np  # noqa: E402
 from coupling.platens import PlatenSpec  # noqa: E402
 from coupling.scene import Pressure, calibration_scene  # noqa: E402
 from dem.packing import radius_for_area_fraction, random_packing  # noqa: E402
-
-
-def load() -> str:
-    return "/".join(f"{v:.2f}" for v in os.getloadavg())
-
-
-def revision() -> str:
-    """HEAD of the repository, and whether the library folders have uncommitted changes."""
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    try:
-        head = subprocess.run(["git", "-C", root, "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--", "dem", "coupling", "fem", "cases"],
-                               capture_output=True, text=True, check=True).stdout.split("\n")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown revision"
-    changed = [ln[3:] for ln in dirty if ln.strip()]
-    return f"git {head}" + (f" + uncommitted changes in {', '.join(changed)}" if changed else "")
-
-
-def uptime() -> str:
-    try:
-        return subprocess.run(["uptime"], capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return f"load average: {load()}"
-
-
-def clock():
-    return time.perf_counter(), time.process_time()
-
-
-def since(t):
-    return time.perf_counter() - t[0], time.process_time() - t[1]
+from machine import load, revision, uptime, clock, since  # noqa: E402
 
 
 def scene(pack, ramp=0, qs_every=1):

@@ -30,7 +30,6 @@ import argparse  # noqa: E402
 import copy  # noqa: E402
 import json  # noqa: E402
 import statistics  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 
@@ -41,32 +40,7 @@ from numba import njit  # noqa: E402
 from cases.bench import loaded_scene  # noqa: E402
 from cases.ucs import UCS_PARTICLES, ucs_pack  # noqa: E402
 from dem import kernels as kr  # noqa: E402
-
-
-def load() -> str:
-    """1/5/15-minute load averages as 'a/b/c'."""
-    return "/".join(f"{v:.2f}" for v in os.getloadavg())
-
-
-def revision() -> str:
-    """HEAD of the repository, and whether the library folders have uncommitted changes."""
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    try:
-        head = subprocess.run(["git", "-C", root, "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--", "dem", "coupling", "fem", "cases"],
-                               capture_output=True, text=True, check=True).stdout.split("\n")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown revision"
-    changed = [ln[3:] for ln in dirty if ln.strip()]
-    return f"git {head}" + (f" + uncommitted changes in {', '.join(changed)}" if changed else "")
-
-
-def uptime() -> str:
-    try:
-        return subprocess.run(["uptime"], capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return f"load average: {load()}"
+from machine import load, revision, uptime  # noqa: E402
 
 
 # ----- compiled loops around single kernels (no Python dispatch inside the timing) -----
