@@ -1,0 +1,213 @@
+"""Strain-energy equivalence of one scene (paper Eq. 2-4) and its FE reference.
+
+    U_dem = sum_bonds 1/2 (kn dn^2 + ks ds^2) + sum_interface 1/2 (kn dn^2 [+ ks ds^2])
+    U_fem = int_specimen 1/2 sigma:eps dV,        alpha = U_dem / U_fem
+
+both from a static solve under the same load (pressure p on the top platen, bottom
+platen fixed) and the same specimen-platen interface: DEM 'frictionless' <-> FE
+'frictionless', 'bonded' <-> 'bonded', 'frictional' <-> 'bonded' (the static solve
+sticks a frictional interface), no platens <-> FE 'none'. The platens' own energy is
+reported apart and is in neither U. The FE specimen has the packing's box W x H and
+the paper's 91 612 triangles by default; each reference is solved once and cached
+(memory, and JSON files in a folder when given).
+
+Macro moduli (plane strain, uniaxial stress sigma_yy = -p, free lateral faces): from
+the affine strain of the interior (the central (1 - 2 m) W x (1 - 2 m) H, m = 0.2)
+    eps_yy = -(1 - nu^2) p / E,  eps_xx = nu (1 + nu) p / E
+    =>  nu = -eps_xx / (eps_yy - eps_xx),  E = (1 - nu^2) p / (-eps_yy).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from brittle import checks
+from brittle.atomic import write_json
+from calibration.descriptors import describe, interior
+from coupling.scene import Pressure, Scene, calibration_scene
+from dem.measure import affine_strain
+from dem.neighbours import pairs_within
+from dem.packing import Packing
+from fem.reference import DEFAULT_ELEMENTS, SPECIMEN, solve_reference
+
+FE_INTERFACE = {"frictionless": "frictionless", "bonded": "bonded", "frictional": "bonded"}
+INTERFACES = ("frictionless", "bonded", "frictional", "none")
+
+
+def calibration_setup(packing: Packing, interface: str = "frictionless", **kw) -> Scene:
+    """The paper's calibration scene (coupling.scene.calibration_scene: E 30 GPa, nu 0.3,
+    rho 2500; 2 cm steel FE platens of the default PlatenSpec - the static solve uses
+    only their stiffness, so 'fe-static' and 'fe-dynamic' give the same energies -,
+    bottom fixed, 1 MPa on top) with the given interface;
+    'none': no platens (roller on the bottom particles, load on the top particles)."""
+    checks.choice("interface", interface, INTERFACES)
+    if interface == "none":
+        return calibration_scene(packing, platens=None, **kw)
+    return calibration_scene(packing, interface=interface, **kw)
+
+
+@dataclass(frozen=True)
+class ReferenceKey:
+    """Everything the FE reference energy depends on."""
+
+    width: float
+    height: float
+    pressure: float
+    E: float
+    nu: float
+    interface: str
+    elements: int = DEFAULT_ELEMENTS
+    thickness: float = 1.0
+    platen_thickness: float = 0.02
+    platen_E: float = 210e9
+    platen_nu: float = 0.3
+
+    @property
+    def name(self) -> str:
+        """Stable file name for the cache."""
+        digest = hashlib.sha1(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:12]
+        return f"fe_{self.interface}_{self.width:g}x{self.height:g}_{digest}"
+
+
+def reference_key(scene: Scene, elements: int = DEFAULT_ELEMENTS) -> ReferenceKey:
+    """The FE problem matching a scene: its box, material, load, platens and interface."""
+    if not isinstance(scene.loading, Pressure):
+        raise checks.InputError(f"loading={scene.loading!r}: the energy equivalence needs a Pressure load")
+    p, m, pl = scene.packing, scene.material, scene.platens
+    if pl is None:
+        return ReferenceKey(p.width, p.height, scene.loading.value, m.E, m.nu, "none", elements, m.thickness)
+    return ReferenceKey(p.width, p.height, scene.loading.value, m.E, m.nu, FE_INTERFACE[scene.interface],
+                        elements, m.thickness, pl.thickness, pl.E, pl.nu)
+
+
+def macro_moduli(exx: float, eyy: float, pressure: float) -> tuple[float, float]:
+    """(E, nu) of plane strain uniaxial compression by p (module docstring)."""
+    nu = -exx / (eyy - exx)
+    return (1.0 - nu**2) * pressure / -eyy, nu
+
+
+def solve_fe(key: ReferenceKey) -> dict:
+    """Solve the FE reference: energies, timings, interior strain and macro moduli."""
+    res = solve_reference(width=key.width, height=key.height, pressure=key.pressure, E=key.E, nu=key.nu,
+                          thickness=key.thickness, interface=key.interface, elements=key.elements,
+                          platen_thickness=key.platen_thickness, platen_E=key.platen_E, platen_nu=key.platen_nu)
+    out = res.summary()
+    spec = np.unique(res.mesh.triangles[res.mesh.region == res.mesh.region_id(SPECIMEN)])
+    x, y = res.mesh.nodes[spec, 0], res.mesh.nodes[spec, 1]
+    inner = interior(x, y, key.width, key.height)
+    eps = affine_strain(x[inner], y[inner], res.u[spec[inner], 0], res.u[spec[inner], 1])
+    out["exx"], out["eyy"] = float(eps[0, 0]), float(eps[1, 1])
+    out["E_macro"], out["nu_macro"] = macro_moduli(eps[0, 0], eps[1, 1], key.pressure)
+    out["key"] = asdict(key)
+    return out
+
+
+class ReferenceCache:
+    """FE references by key: in memory, and as folder/<key.name>.json when a folder is given."""
+
+    def __init__(self, folder=None):
+        self.folder = None if folder is None else Path(folder)
+        self._memory: dict[ReferenceKey, dict] = {}
+
+    def _file(self, key: ReferenceKey) -> Path | None:
+        return None if self.folder is None else self.folder / f"{key.name}.json"
+
+    def known(self, key: ReferenceKey) -> dict | None:
+        """The cached result, or None (no solve)."""
+        if key not in self._memory:
+            path = self._file(key)
+            if path is not None and path.is_file():
+                stored = json.loads(path.read_text())
+                if stored.get("key") == asdict(key):
+                    self._memory[key] = stored
+        return self._memory.get(key)
+
+    def put(self, key: ReferenceKey, result: dict) -> dict:
+        self._memory[key] = result
+        path = self._file(key)
+        if path is not None:
+            write_json(path, result)
+        return result
+
+    def get(self, key: ReferenceKey) -> dict:
+        """The cached result, solved and stored if missing."""
+        found = self.known(key)
+        return found if found is not None else self.put(key, solve_fe(key))
+
+
+def load_bearing(packing: Packing, gap=None) -> Packing:
+    """The particles that can carry load: the largest connected part of the 2-core of the
+    bond graph (particles with >= 2 bonds, found by removing particles with fewer until
+    none is left, then the largest component). A disc with no bond, or with one bond
+    (normal and shear springs, no moment: it rolls about its neighbour), or a cluster
+    bonded to nothing else is a zero-stiffness mode that makes the static solve singular.
+    `info["removed"]` counts what was taken out; the rest keeps its order."""
+    gap = packing.default_gap if gap is None else gap
+    i, j = pairs_within(packing.x, packing.y, packing.r, gap)
+    n = packing.n
+    keep = np.ones(n, bool)
+    while True:
+        live = keep[i] & keep[j]
+        z = np.bincount(i[live], minlength=n) + np.bincount(j[live], minlength=n)
+        weak = keep & (z < 2)
+        if not weak.any():
+            break
+        keep &= ~weak
+    live = keep[i] & keep[j]
+    _, label = connected_components(sp.coo_matrix((np.ones(live.sum()), (i[live], j[live])), shape=(n, n)),
+                                    directed=False)
+    if keep.any():
+        keep &= label == np.argmax(np.bincount(label[keep], minlength=label.max() + 1))
+    if not keep.any():
+        raise checks.InputError(f"packing of {n} discs at gap={gap:g} m has no load-bearing network "
+                                "(no particle keeps two bonds)")
+    info = dict(packing.info, removed=int(n - keep.sum()))
+    return Packing(packing.x[keep], packing.y[keep], packing.r[keep], packing.width, packing.height, info)
+
+
+def solve_scene(scene: Scene, interface_factor: float = 1.0, shear_factor: float = 1.0,
+                descriptors: bool = True) -> dict:
+    """Static solve of a scene: energy parts, interior strain and moduli, and (unless
+    descriptors=False) the solve-free descriptors of calibration.descriptors.
+
+    interface_factor multiplies the particle-platen springs (each particle's own
+    half-spring against steel, kn = 2 E t), as the scene's `calibration` multiplies the
+    bonds: k' = alpha k for every spring of the particle system (paper Eq. 4).
+    shear_factor multiplies the bonds' ks alone (kn and ks calibrated separately).
+    Both act on the built run before the static solve, which reads the springs then
+    (no time stepping follows, so the run's time step needs no update).
+    """
+    t0 = time.perf_counter()
+    run = scene.build()
+    if run.pl is not None:
+        run.iface["kn"] = run.iface["kn"] * checks.positive("interface_factor", interface_factor)
+        run.iface["ks"] = run.iface["ks"] * interface_factor
+    run.dem.bonds.ks[:] *= checks.positive("shear_factor", shear_factor)
+    t1 = time.perf_counter()
+    described = describe(run, scene.loading.value) if descriptors else {}
+    t_describe = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    s = run.solve_static()
+    t2 = time.perf_counter()
+    p = scene.packing
+    u = s["u"]
+    inner = interior(p.x, p.y, p.width, p.height)
+    eps = affine_strain(p.x[inner], p.y[inner], u[0, inner], u[1, inner])
+    E, nu = macro_moduli(eps[0, 0], eps[1, 1], scene.loading.value)
+    return {"n": p.n, "removed": int(p.info.get("removed", 0)), "bonds": int(run.dem.bonds.n),
+            "coordination": run.dem.bonds.coordination(p.n), **described,
+            "area_fraction": p.area_fraction, "r_mean": float(p.r.mean()), "r_std": float(p.r.std()),
+            "width": p.width, "height": p.height,
+            "interface_contacts": 0 if run.pl is None else int(run.iface["p"].size),
+            "U_bonds": s["energy_bonds"], "U_interface": s["energy_interface"], "U_dem": s["energy_dem"],
+            "U_platens": s["energy_platens"],
+            "reaction_error": abs(s["reaction_bottom"] - s["applied_force"]) / s["applied_force"],
+            "exx": float(eps[0, 0]), "eyy": float(eps[1, 1]), "E_macro": E, "nu_macro": nu,
+            "time_build": t1 - t0 - t_describe, "time_describe": t_describe, "time_solve": t2 - t1}

@@ -1,0 +1,79 @@
+"""Calibration sweeps through executors: a dask LocalCluster, empty sweeps, the CLI."""
+import json
+
+import pytest
+
+from brittle.checks import InputError
+from calibration.conditions import HELDOUT, PackingSpec
+from calibration.energy import ReferenceCache
+from calibration.study import Options, run_study
+from calibration.sweep import executor, run_tasks
+from cases import cli
+from dem.packing import radius_for_area_fraction
+
+W = 0.1
+
+
+def tiny_specs():
+    """Five small packings over two conditions (N-bar 4.6 ... 5.4) and one held-out."""
+    specs = [PackingSpec(1, f"n={n}", n, radius=radius_for_area_fraction(n, W, W)) for n in (200, 320)]
+    specs += [PackingSpec(2, f"n={n}", n, radius=0.0032) for n in (260, 300, 340)]
+    return specs + [PackingSpec(HELDOUT, "n=250-s5", 250, radius=radius_for_area_fraction(250, W, W), seed=5)]
+
+
+def test_sweep_on_a_dask_local_cluster(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        with executor(scheduler=cluster.scheduler_address) as ex:
+            study = run_study(tiny_specs(), ex, ReferenceCache(tmp_path),
+                              Options(elements=1500, two_parameter_nu=None, relax_runs=1))
+    assert not study["failed"]
+    runs = study["runs"]
+    assert len(runs) == 6 and sum(r["heldout"] for r in runs) == 1
+    law = study["laws"]["all"]
+    assert law["runs"] == 5 and law["paper"]["b"] < 0 and 0 < law["paper"]["r2"] <= 1
+    for r in runs:
+        assert r["U_dem"] == pytest.approx(r["U_bonds"] + r["U_interface"])
+        assert r["alpha"] == pytest.approx(r["U_dem"] / r["U_fem"])
+        assert abs(r["error_extended"]) < abs(r["error_uncorrected"]) + 0.02
+    assert abs(study["relax"][0]["difference"]) < 1e-3  # DR reaches the static energy
+
+
+def test_empty_sweeps_are_refused(tmp_path):
+    with executor(1) as ex:
+        with pytest.raises(InputError, match="empty sweep"):
+            run_tasks(ex, len, [])
+        with pytest.raises(InputError, match="no packing of a condition"):
+            run_study([tiny_specs()[-1]], ex, ReferenceCache(tmp_path))
+    with pytest.raises(InputError, match="workers=0"):
+        with executor(0):
+            pass
+
+
+@pytest.mark.parametrize("bad", ["0", "6", "x", ""])
+def test_cli_refuses_bad_conditions(bad, capsys):
+    assert cli.main(["calibrate", "--conditions", bad, "--json"]) == 2
+    err = capsys.readouterr().err
+    assert "conditions=" in err and "allowed" in err
+
+
+def test_cli_writes_outputs(tmp_path, capsys, monkeypatch):
+    """The CLI path (CSV, figures, JSON line) on the tiny sweep."""
+    import cases.calibrate as calibrate
+
+    monkeypatch.setattr(calibrate, "sweep_specs", lambda conditions, heldout=True: tiny_specs())
+    out = tmp_path / "cal"
+    rc = cli.main(["calibrate", "--conditions", "1,2", "--workers", "1", "--elements", "1500",
+                   "--two-parameter-nu", "0", "--out", str(out), "--json"])
+    assert rc == 0
+    res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    for key in ("runs", "fit_a", "fit_b", "fit_r2", "rival_r2", "alpha_a", "alpha_b", "coordination_at_alpha_1",
+                "max_error_uncorrected", "max_error_corrected", "max_error_heldout", "wall_time"):
+        assert key in res
+    assert res["runs"] == 5 and res["heldout_runs"] == 1
+    lines = (out / "runs.csv").read_text().splitlines()
+    assert len(lines) == 7 and lines[0].startswith("key,condition,label")
+    for name in ("energy_vs_coordination", "alpha_vs_coordination", "errors"):
+        assert (out / f"{name}.png").stat().st_size > 1000
+    assert json.loads((out / "study.json").read_text())["laws"]["all"]["runs"] == 5
