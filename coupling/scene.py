@@ -45,6 +45,23 @@ class Velocity:
     ramp_steps: int = 0
 
 
+@dataclass(frozen=True)
+class Servo:
+    """Top platen (or top particles) driven at v = clip(-gain (stress - measured), +-max_velocity)
+    [m/s], updated every `every` steps from the bottom reaction: holds a target
+    compressive stress [Pa]. gain [m/s/Pa]; stable for gain E dt every / H < 1."""
+    stress: float
+    gain: float
+    every: int = 50
+    max_velocity: float = 1.0
+
+    def __post_init__(self):
+        checks.positive("servo stress", self.stress)
+        checks.positive("servo gain", self.gain)
+        checks.positive_int("servo every", self.every)
+        checks.positive("servo max_velocity", self.max_velocity)
+
+
 @dataclass
 class Scene:
     packing: Packing
@@ -71,8 +88,8 @@ class Scene:
     def __post_init__(self):
         checks.choice("stiffness", self.stiffness, STIFFNESS_RULES)
         checks.choice("interface", self.interface, itf.KINDS)
-        if not isinstance(self.loading, (Pressure, Velocity)):
-            raise checks.InputError(f"loading={self.loading!r} must be Pressure(...) or Velocity(...)")
+        if not isinstance(self.loading, (Pressure, Velocity, Servo)):
+            raise checks.InputError(f"loading={self.loading!r} must be Pressure(...), Velocity(...) or Servo(...)")
         checks.positive_int("quasi_static_every", self.quasi_static_every)
 
     def build(self) -> "CoupledRun":
@@ -107,8 +124,10 @@ class CoupledRun:
                               dt=np.inf, bond_model=scene.bond_model,
                               fracture_correction=scene.fracture_correction, gravity=scene.gravity)
         load = scene.loading
-        self.load = ("pressure", load.value) if isinstance(load, Pressure) else ("velocity", load.value)
-        self.ramp_steps = checks.positive_int("ramp_steps", load.ramp_steps, minimum=0)
+        self.servo = load if isinstance(load, Servo) else None
+        self.load = (("pressure", load.value) if isinstance(load, Pressure) else
+                     ("velocity", 0.0 if self.servo else load.value))
+        self.ramp_steps = 0 if self.servo else checks.positive_int("ramp_steps", load.ramp_steps, minimum=0)
         self.dem.ramp_steps = self.ramp_steps
         self.pl = None
         if scene.platens is None:
@@ -309,6 +328,21 @@ class CoupledRun:
 
     # ----- stepping -----------------------------------------------------------
     def _advance(self, nsteps):
+        """Advance; a Servo loading re-sets the top velocity every `every` steps."""
+        if self.servo is None:
+            return self._advance_load(nsteps)
+        while nsteps > 0:
+            n = min(self.servo.every, nsteps)
+            error = self.servo.stress - self.reaction_bottom() / (self.packing.width * self.scene.material.thickness)
+            v = -float(np.clip(self.servo.gain * error, -self.servo.max_velocity, self.servo.max_velocity))
+            if self.pl is None:
+                self.dem.vpres[1, self.top_particles] = v
+            else:
+                self.pl.vpres[1, self.pl.top_face_nodes] = v
+            self._advance_load(n)
+            nsteps -= n
+
+    def _advance_load(self, nsteps):
         sim, pl = self.dem, self.pl
         if pl is None:
             sim._advance(nsteps)

@@ -130,3 +130,18 @@ def test_dropped_disc_contact_duration():
     m, k = run.dem.m[0, 0], 2 * mat.E * mat.thickness
     assert duration == pytest.approx(math.pi * math.sqrt(m / k), rel=1e-2)
     assert run.dem.v[1, 0] == pytest.approx(v0, rel=1e-2)  # elastic rebound
+
+
+@pytest.mark.parametrize("model", ["rigid", "fe-dynamic"])
+def test_servo_holds_the_target_stress(pack, model):
+    from coupling.scene import Servo
+
+    mat = Material(E=30e9, nu=0.3)
+    probe = scene(pack, model)
+    gain = 0.3 * SIZE / (mat.E * probe.dt * 50)  # gain E dt every / H = 0.3
+    run = calibration_scene(pack, platens=PlatenSpec(model=model, elements_along_width=10),
+                            loading=Servo(1e6, gain, every=50), local_damping=0.7).build()
+    run.run(20_000)
+    assert run.reaction_bottom() / SIZE == pytest.approx(1e6, rel=1e-2)
+    static = scene(pack, model).solve_static()
+    assert run.energy()["bond_energy"] == pytest.approx(static["energy_bonds"], rel=3e-2)
