@@ -26,7 +26,7 @@ from dem import static
 from dem.bonds import STIFFNESS_RULES, baseline_stiffness, coordination_stiffness, install_bonds
 from dem.material import Material
 from dem.packing import Packing
-from dem.simulation import LEDGER_KEYS, Simulation, SimulationError
+from dem.simulation import LEDGER_KEYS, Simulation, relax
 
 
 @dataclass(frozen=True)
@@ -456,24 +456,9 @@ class CoupledRun:
 
     def relax(self, tol=1e-5, *, max_steps=2_000_000, check_every=200, local_damping=0.7):
         """Dynamic relaxation (Cundall local damping on particles and platen nodes) until the
-        unbalanced-force ratio < tol. Returns the steps taken."""
-        checks.positive("tol", tol)
-        sim = self.dem
-        saved, saved_dt = sim.local_damping, sim.dt
-        sim.local_damping = local_damping
-        sim._dt = min(saved_dt, 0.95 * sim.damped_dt_crit)  # local damping shrinks the stable step
-        try:
-            taken = 0
-            while taken < max_steps:
-                self._advance(check_every)
-                taken += check_every
-                ratio = self.unbalanced_force_ratio()
-                if taken > max(check_every, self.ramp_steps) and ratio < tol:
-                    return taken
-            raise SimulationError(f"relax: unbalanced-force ratio {ratio:.3g} still above tol={tol:g} after "
-                                  f"max_steps={max_steps}; raise max_steps or tol")
-        finally:
-            sim.local_damping, sim._dt = saved, saved_dt
+        unbalanced-force ratio < tol, after the load ramp. Returns the steps taken."""
+        return relax(self.dem, self._advance, self.unbalanced_force_ratio, tol, max_steps, check_every,
+                     local_damping, min_steps=max(check_every, self.ramp_steps))
 
     # ----- checkpoints --------------------------------------------------------
     PLATEN_STATE = ("q", "v", "f", "fr", "fext", "vpres", "fb_prev", "dx_prev", "ledger", "diag")

@@ -46,6 +46,28 @@ class BreakRecord:
     released: np.ndarray
 
 
+def relax(sim, advance, ratio, tol, max_steps, check_every, local_damping, min_steps):
+    """Advance `sim` (a Simulation) with local damping in chunks of check_every steps
+    until ratio() < tol after more than min_steps; the stable step is shrunk for the
+    damping meanwhile (damped_dt_crit). Returns the steps taken."""
+    checks.positive("tol", tol)
+    saved, saved_dt = sim.local_damping, sim.dt
+    sim.local_damping = local_damping
+    sim._dt = min(saved_dt, 0.95 * sim.damped_dt_crit)
+    try:
+        taken = 0
+        while taken < max_steps:
+            advance(check_every)
+            taken += check_every
+            r = ratio()
+            if taken > min_steps and r < tol:
+                return taken
+        raise SimulationError(f"relax: unbalanced-force ratio {r:.3g} still above tol={tol:g} after "
+                              f"max_steps={max_steps}; raise max_steps or tol")
+    finally:
+        sim.local_damping, sim._dt = saved, saved_dt
+
+
 class Simulation:
     """Discs (x, y, r) joined by `bonds`, stepped by the central-difference scheme.
 
@@ -401,22 +423,8 @@ class Simulation:
     def relax(self, tol=1e-5, *, max_steps=1_000_000, check_every=100, local_damping=0.7):
         """Dynamic relaxation: Cundall local damping until the unbalanced-force ratio < tol.
         Returns the number of steps taken; raises SimulationError if max_steps is reached."""
-        checks.positive("tol", tol)
-        saved, saved_dt = self.local_damping, self._dt
-        self.local_damping = local_damping
-        self._dt = min(self.dt, 0.95 * self.damped_dt_crit)  # local damping shrinks the stable step
-        try:
-            taken = 0
-            while taken < max_steps:
-                self._advance(check_every)
-                taken += check_every
-                ratio = self.unbalanced_force_ratio()
-                if ratio < tol and taken > check_every:
-                    return taken
-            raise SimulationError(f"relax: unbalanced-force ratio {ratio:.3g} still above tol={tol:g} "
-                                  f"after max_steps={max_steps}; raise max_steps or tol")
-        finally:
-            self.local_damping, self._dt = saved, saved_dt
+        return relax(self, self._advance, self.unbalanced_force_ratio, tol, max_steps, check_every,
+                     local_damping, min_steps=check_every)
 
     @property
     def displacement(self) -> np.ndarray:
