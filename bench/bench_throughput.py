@@ -48,7 +48,7 @@ from machine import load, revision, uptime  # noqa: E402
 def _loop_pair_step(n, step, dt, P, B, C, FR, mu, EV, ledger, diag):
     k0 = 0
     for s in range(n):
-        k0 = kr.pair_step(step + s, dt, P, B, C, FR, mu, EV, ledger, diag)
+        k0 = kr.pair_step(step + s, dt, P, B, C, FR, mu, EV, ledger, diag, s == n - 1)
     return k0
 
 
@@ -59,15 +59,15 @@ def _loop_bonds(n, step, dt, P, B, FR, mu, EV, ledger, diag):
     ev_int, ev_flt, ev_count = EV
     for s in range(n):
         kr.bond_forces(q, v, f, fr, bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi,
-                       w, gf, FR[0], mu, dt, step + s, ev_int, ev_flt, ev_count, ledger, diag)
+                       w, gf, FR[0], mu, dt, step + s, s == n - 1, ev_int, ev_flt, ev_count, ledger, diag)
 
 
 @njit(cache=True)
 def _loop_contacts(n, dt, P, C, mu, ledger, diag):
     q, v, f, fr, m = P
     ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us = C
-    for _ in range(n):
-        kr.contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, ledger, diag)
+    for s in range(n):
+        kr.contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, s == n - 1, ledger, diag)
 
 
 @njit(cache=True)
@@ -79,9 +79,9 @@ def _loop_update(n, k0, dt, P, BC, B, FR, EV, ledger, diag):
 @njit(cache=True)
 def _loop_integrate(n, dt, P, BC, ledger, diag):
     q, v, f, fr, m = P
-    boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
+    free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
     for _ in range(n):
-        kr.integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
+        kr.integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
                      0.0, 0.0, 1.0, dt, 0.0, 0.0, ledger, diag)
 
 

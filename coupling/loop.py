@@ -35,10 +35,11 @@ def fe_internal(indptr, indices, data, pq, pq0, pf):
 
 @njit(**FAST)
 def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
-                    drift_limit, base, dx_limit, B, C, FR, mu, EV, ledger, diag, r,
+                    drift_limit, q_ref, base, dx_limit, B, C, FR, mu, EV, ledger, diag, r,
                     PP, PBC, pq0, pfext0, K, dynamic, pledger, pdiag, I, mu_i, iout):
-    """Up to nsteps coupled steps; returns (steps done, status) like dem's advance.
-    PP, PBC: platen nodes and their supports/loads (dem layout); I: interface arrays
+    """Up to nsteps coupled steps; returns (steps done, status) like dem's advance (the
+    particles' stored energies measured at the last step). PP, PBC: platen nodes and
+    their supports/loads (dem layout, dem.simulation.boundary_dofs); I: interface arrays
     (face_start, face_sign, fX0, fowner, cp, cf, g0, us, kn, ks, kinds)."""
     q, v, f, fr, m = P
     pq, pv, pf, pfr, pm = PP
@@ -49,7 +50,7 @@ def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping,
     indptr, indices, data = K
     for s in range(nsteps):
         step = step0 + s
-        k0 = kr.pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag)
+        k0 = kr.pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag, s == nsteps - 1)
         pf[:, :] = 0.0
         interface_forces(q, v, f, r, pq, pq0, pv, pf, face_start, face_sign, fX0, fowner,
                          cp, cf, g0, us, kn, ks, kinds, mu_i, dt, iout)
@@ -63,6 +64,8 @@ def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping,
         kr.update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag)
         status = kr.step_status(ledger[kr.KINETIC] + pledger[kr.KINETIC], ledger[kr.W_EXT] + pledger[kr.W_EXT],
                                 base, diag, drift_limit, dt, dx_limit)
+        if status == kr.REBUILD and not kr.stale(q, q_ref, diag, drift_limit):
+            status = kr.OK
         if status != kr.OK:
             return s + 1, status
     return nsteps, kr.OK

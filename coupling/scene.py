@@ -26,7 +26,7 @@ from dem import static
 from dem.bonds import STIFFNESS_RULES, baseline_stiffness, coordination_stiffness, install_bonds
 from dem.material import Material
 from dem.packing import Packing
-from dem.simulation import LEDGER_KEYS, Simulation, relax
+from dem.simulation import LEDGER_KEYS, Simulation, boundary_dofs, relax
 
 
 @dataclass(frozen=True)
@@ -351,16 +351,16 @@ class CoupledRun:
         while nsteps > 0:
             n = min(chunk, nsteps)
             P, BC, B, C, FR, EV = sim.kernel_args()
-            boundary = pl.fixed | (pl.fext0 != 0.0)
-            bk, bp = (a.astype(np.int64) for a in np.nonzero(boundary))
+            free_minv, bk, bp = boundary_dofs(pl.fixed, pl.fext0, pl.m)
             PP = (pl.q, pl.v, pl.f, pl.fr, pl.m)
-            PBC = (boundary, bk, bp, pl.fixed, pl.vpres, pl.fext, pl.fb_prev, pl.dx_prev)
+            PBC = (free_minv, bk, bp, pl.fixed, pl.vpres, pl.fext, pl.fb_prev, pl.dx_prev)
             it = self.iface
             I = (pl.face_start, pl.face_sign, pl.fX0, pl.fowner, it["p"], it["face"], it["g0"], it["us"],
                  it["kn"], it["ks"], it["kind"])
             done, status = coupled_advance(
                 n, sim.step_count, self.dt, self.ramp_steps, P, BC, sim.gravity[0], sim.gravity[1],
-                sim.local_damping, sim.viscous_damping, sim.drift_limit, self._energy_now(), sim.dx_limit, B, C, FR,
+                sim.local_damping, sim.viscous_damping, sim.drift_limit, sim.q_ref, self._energy_now(), sim.dx_limit,
+                B, C, FR,
                 sim.material.mu, EV,
                 sim.ledger, sim.diag, sim.r, PP, PBC, pl.q0, pl.fext0, pl.K_arrays, pl.dynamic,
                 pl.ledger, pl.diag, I, self.mu_i, self.iout)

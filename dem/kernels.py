@@ -18,9 +18,9 @@ from numba import njit
 
 from dem.fracture import correct_breaks, drain_bank, release_consistency, softening_update
 from dem.layout import (BANK, BLOWUP, BLOWUP_FACTOR, D_DAMP, D_FRAC, D_FRIC, DIAG_SIZE,  # noqa: F401
-                        ENERGY_FLOOR, EXACT, MAX_SPEED, RUNAWAY, RUNAWAY_FRACTION, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED, EV_STORED, EV_X, EV_Y,
+                        DRIFT_FRACTION, ENERGY_FLOOR, EXACT, MAX_SPEED, RUNAWAY, RUNAWAY_FRACTION, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED, EV_STORED, EV_X, EV_Y,
                         FAST, KINETIC, LEDGER_SIZE, MAX_DRIFT, N_FREE, N_PAIRS, NOT_FINITE, OK, REBUILD,
-                        SOFTENING, SUM_PAIR_FORCE, SUM_UNBALANCED, U_BOND, U_CONTACT, W_EXT)
+                        SOFTENING, SQRT2, SUM_PAIR_FORCE, SUM_UNBALANCED, U_BOND, U_CONTACT, W_EXT)
 
 
 @njit(inline="always", **FAST)
@@ -78,10 +78,12 @@ def _frictional(dn, us, dus, kn, ks, mu):
 
 @njit(**FAST)
 def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
-                sigma_t, cohesion, tan_phi, w, gf, model, mu, dt, step, ev_int, ev_flt, ev_count,
+                sigma_t, cohesion, tan_phi, w, gf, model, mu, dt, step, measure, ev_int, ev_flt, ev_count,
                 ledger, diag):
     """Add bond forces to f; break bonds that reach their strength; broken bonds act
-    as frictional contacts with zero-force distance L0. Every break is recorded:
+    as frictional contacts with zero-force distance L0. The stored energies (ledger
+    U_BOND, U_CONTACT) and the force sum (diag SUM_PAIR_FORCE) are summed only when
+    `measure` (dissipation is booked every step). Every break is recorded:
     ev_int[k] = (bond, step, mode), ev_flt[k] = (stored energy, x_mid, y_mid).
     Model SOFTENING: tension softens linearly to the opening w_f = 2 G_f/sigma_t
     (dem.fracture.softening_update), the bond separates at w_f; shear stays brittle.
@@ -92,8 +94,8 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
     u_cont = 0.0
     fsum = 0.0
     for b in range(bi.shape[0]):
-        i = bi[b]
-        j = bj[b]
+        i = np.uint64(bi[b])  # unsigned: no negative-index wraparound in the gathers
+        j = np.uint64(bj[b])
         d, nx, ny, li, lj = _frame(q, i, j, ratio_i[b])
         dn = d - L0[b]
         dus = _shear_rate(v, i, j, nx, ny, li, lj) * dt
@@ -113,12 +115,14 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
                     mode = 1
             if mode == 0 and abs(fs) >= cohesion[b] * a - fn * tan_phi[b]:
                 mode = 2
-            e_stored = 0.5 * (fn * fn / kn[b] + fs * s)
             if mode == 0:
                 us[b] = s
-                u_bond += e_stored
-                fsum += _apply(f, i, j, fn, fs, nx, ny, li, lj)
+                f_abs = _apply(f, i, j, fn, fs, nx, ny, li, lj)
+                if measure:
+                    u_bond += 0.5 * (fn * fn / kn[b] + fs * s)
+                    fsum += f_abs
                 continue
+            e_stored = 0.5 * (fn * fn / kn[b] + fs * s)
             state[b] = mode
             k = ev_count[0]
             ev_int[k, 0] = b
@@ -145,20 +149,22 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
         u_cont += e_c
         if fn != 0.0:
             fsum += _apply(f, i, j, fn, fs, nx, ny, li, lj)
-    ledger[U_BOND] = u_bond
-    ledger[U_CONTACT] = u_cont
-    diag[SUM_PAIR_FORCE] = fsum
-    diag[N_PAIRS] = bi.shape[0]
+    if measure:
+        ledger[U_BOND] = u_bond
+        ledger[U_CONTACT] = u_cont
+        diag[SUM_PAIR_FORCE] = fsum
+        diag[N_PAIRS] = bi.shape[0]
 
 
 @njit(**FAST)
-def contact_forces(q, v, f, ci, cj, ratio_i, L0, kn, ks, us, mu, dt, ledger, diag):
-    """Add forces of unbonded contacts (compression-only, Coulomb friction) to f."""
+def contact_forces(q, v, f, ci, cj, ratio_i, L0, kn, ks, us, mu, dt, measure, ledger, diag):
+    """Add forces of unbonded contacts (compression-only, Coulomb friction) to f; the
+    stored energy and the force sum are added to the ledger / diag when `measure`."""
     u = 0.0
     fsum = 0.0
     for c in range(ci.shape[0]):
-        i = ci[c]
-        j = cj[c]
+        i = np.uint64(ci[c])
+        j = np.uint64(cj[c])
         d, nx, ny, li, lj = _frame(q, i, j, ratio_i[c])
         fn, fs, s, e_c, lost = _frictional(d - L0[c], us[c], _shear_rate(v, i, j, nx, ny, li, lj) * dt,
                                            kn[c], ks[c], mu)
@@ -167,9 +173,10 @@ def contact_forces(q, v, f, ci, cj, ratio_i, L0, kn, ks, us, mu, dt, ledger, dia
         ledger[D_FRIC] += lost
         if fn != 0.0:
             fsum += _apply(f, i, j, fn, fs, nx, ny, li, lj)
-    ledger[U_CONTACT] += u
-    diag[SUM_PAIR_FORCE] += fsum
-    diag[N_PAIRS] += ci.shape[0]
+    if measure:
+        ledger[U_CONTACT] += u
+        diag[SUM_PAIR_FORCE] += fsum
+        diag[N_PAIRS] += ci.shape[0]
 
 
 @njit(inline="always", **FAST)
@@ -181,19 +188,34 @@ def _damped_update(vm, fk, mass, dt, local_damping, viscous_damping):
     return vm + dt * (fk + fd) / mass, fd
 
 
+@njit(**EXACT)
+def abs_max(x, count):
+    """max |x| over the first `count` entries of a C-contiguous float64 array, NaN if one
+    is NaN: the bit patterns of |x| order like the values (NaN above inf), so an integer
+    max does it (and vectorises, unlike a float max under IEEE semantics)."""
+    bits = x.reshape(-1).view(np.int64)
+    top = 0
+    for e in range(count):
+        a = bits[e] & 0x7FFFFFFFFFFFFFFF
+        top = a if a > top else top
+    return np.array([top]).view(np.float64)[0]
+
+
 @njit(**FAST)
-def integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
+def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
               gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag):
     """Central-difference (leapfrog) update of every DOF.
 
-    Free DOF: v+ = v- + dt (F + m g + F_d)/m with local damping F_d = -a |F| sgn(v-) and
-    viscous damping F_d = -c m v-; gravity work m g dx. Boundary DOFs (bk, bp: component
-    and particle of each DOF flagged in `boundary`) are supported/prescribed (v+ =
+    Free DOF (free_minv = 1/m; 0 on boundary DOFs): v+ = v- + dt (F + m g + F_d)/m with
+    local damping F_d = -a |F| sgn(v-) and viscous damping F_d = -c m v-; gravity work
+    m g dx. Boundary DOFs (bk, bp: component and particle) are supported/prescribed (v+ =
     ramp vpres, reaction R = m (v+ - v-)/dt - F) or carry an applied load fext; their
     work is the trapezoid of the external force (fext + R) over the last interval, with
-    the reaction before the release of broken bonds (fr) at its end. Kinetic energy
-    at the full step is the leapfrog invariant 1/2 m v- v+. diag[MAX_DRIFT] grows by
-    the largest |v| dt of the step (a bound on the drift since the last rebuild).
+    the reaction before the release of broken bonds (fr) at its end; x += dt v+. Kinetic
+    energy at the full step is the leapfrog invariant 1/2 m v- v+. diag[MAX_DRIFT] grows
+    by sqrt(2) max|v_x|, |v_y| dt (a bound on any disc's displacement since the last
+    contact search). The
+    pass over all DOFs is branch-free (masked by free_minv != 0) so that it vectorises.
     """
     n = q.shape[1]
     ke = 0.0
@@ -201,27 +223,25 @@ def integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_
     dd = 0.0
     unb = 0.0
     nfree = 0
-    vmax = 0.0
     for k in range(3):
         g = gx if k == 0 else (gy if k == 1 else 0.0)
+        translation = 1.0 if k < 2 else 0.0
         for p in range(n):
-            if boundary[k, p]:
-                continue
             vm = v[k, p]
             mass = m[k, p]
             fk = f[k, p] + mass * g
-            vp, fd = _damped_update(vm, fk, mass, dt, local_damping, viscous_damping)
-            dx = dt * vp
-            ke += 0.5 * mass * vm * vp
+            fd = -viscous_damping * mass * vm - local_damping * abs(fk) * (
+                (vm > 0.0) * 1.0 - (vm < 0.0) * 1.0)
+            vp = vm + dt * (fk + fd) * free_minv[k, p]
+            on = 1.0 if free_minv[k, p] != 0.0 else 0.0
+            dx = dt * vp * on
+            ke += 0.5 * mass * vm * vp * on
             dd -= fd * dx
             w += mass * g * dx
+            unb += abs(fk) * on * translation
+            nfree += int(on * translation)
             v[k, p] = vp
             q[k, p] += dx
-            if k < 2:
-                unb += abs(fk)
-                nfree += 1
-                if abs(vp) > vmax:
-                    vmax = abs(vp)
     for e in range(bk.shape[0]):
         k = bk[e]
         p = bp[e]
@@ -241,19 +261,17 @@ def integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_
                 unb += abs(fk)
                 nfree += 1
         fb_prev[k, p] = fb
-        dx = dt * vp
-        dx_prev[k, p] = dx
+        dx_prev[k, p] = dt * vp
         ke += 0.5 * mass * vm * vp
         v[k, p] = vp
-        q[k, p] += dx
-        if k < 2 and abs(vp) > vmax:
-            vmax = abs(vp)
+        q[k, p] += dt * vp
+    vmax = abs_max(v, 2 * n)
     ledger[KINETIC] = ke
     ledger[W_EXT] += w
     ledger[D_DAMP] += dd
     diag[SUM_UNBALANCED] = unb
     diag[N_FREE] = nfree
-    diag[MAX_DRIFT] += 2.0 * vmax * dt
+    diag[MAX_DRIFT] += SQRT2 * vmax * dt
     diag[MAX_SPEED] = vmax
 
 
@@ -264,8 +282,9 @@ def ramp_factor(step, ramp_steps):
 
 
 @njit(**FAST)
-def pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag):
-    """Zero the forces and add those of bonds and contacts. P = (q, v, f, fr, m);
+def pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag, measure=True):
+    """Zero the forces and add those of bonds and contacts (stored energies and force
+    sums only when `measure`: the last step of a call). P = (q, v, f, fr, m);
     B, C: bond and contact arrays (dem.simulation); FR = (bond model, correction on,
     bond adjacency pointers and bond ids, owed energy per bond, drain fraction);
     EV = (ev_int, ev_flt, ev_count). Returns the number of break events before this step."""
@@ -276,25 +295,26 @@ def pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag):
     f[:, :] = 0.0
     k0 = ev_count[0]
     bond_forces(q, v, f, fr, bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi,
-                w, gf, FR[0], mu, dt, step, ev_int, ev_flt, ev_count, ledger, diag)
-    contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, ledger, diag)
+                w, gf, FR[0], mu, dt, step, measure, ev_int, ev_flt, ev_count, ledger, diag)
+    contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, measure, ledger, diag)
     return k0
 
 
 @njit(**FAST)
 def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag):
     """Fracture-energy correction of this step's breaks and draining of the bank (when
-    on), then integrate the DOFs (BC = (boundary, bk, bp, fixed, vpres, fext, fb_prev,
-    dx_prev)) and clear the released forces of the bonds broken in this step."""
+    on), then integrate the DOFs (BC = (free_minv, bk, bp, fixed, vpres, fext, fb_prev,
+    dx_prev), see boundary_dofs) and clear the released forces of the bonds broken in
+    this step."""
     q, v, f, fr, m = P
-    boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
+    free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
     release_consistency(k0, EV[0], EV[1], EV[2], v, fixed, dt, B[0], B[1], ledger)
     if FR[1]:
         model, on, adj_ptr, adj_bond, owed, drain = FR
         correct_breaks(k0, EV[0], EV[1], EV[2], v, f, fext, m, fixed, gx, gy, dt, B[0], B[1], B[4], B[8],
                        B[13], adj_ptr, adj_bond, owed, drain, ledger)
         drain_bank(v, f, fext, m, fixed, gx, gy, dt, B[0], B[1], B[8], adj_ptr, adj_bond, owed, drain, ledger)
-    integrate(q, v, f, fr, m, boundary, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
+    integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
               gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag)
     bi = B[0]
     bj = B[1]
@@ -322,17 +342,37 @@ def step_status(kinetic, work, base, diag, drift_limit, dt, dx_limit):
     return OK
 
 
+@njit(**EXACT)
+def stale(q, q_ref, diag, drift_limit):
+    """The drift bound reached drift_limit: is the contact list stale? True if a disc
+    really moved more than drift_limit since the search at q_ref; else the bound is reset
+    to the largest true displacement."""
+    top = 0.0
+    for p in range(q.shape[1]):
+        dx = q[0, p] - q_ref[0, p]
+        dy = q[1, p] - q_ref[1, p]
+        top = max(top, dx * dx + dy * dy)
+    if top > drift_limit * drift_limit:
+        return True
+    diag[MAX_DRIFT] = np.sqrt(top)
+    return False
+
+
 @njit(**FAST)
 def advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
-            drift_limit, base, dx_limit, B, C, FR, mu, EV, ledger, diag):
+            drift_limit, q_ref, base, dx_limit, B, C, FR, mu, EV, ledger, diag):
     """Run up to nsteps explicit steps. Returns (steps done, status), the status of
-    step_status when it is not OK (base: the total energy at the start of the call)."""
+    step_status when it is not OK (REBUILD only when the contact list is stale) (base:
+    the total energy at the start of the call). The stored energies and force sums are
+    those of the last step (measured there only)."""
     for s in range(nsteps):
         step = step0 + s
-        k0 = pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag)
+        k0 = pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag, s == nsteps - 1)
         update_step(k0, ramp_factor(step, ramp_steps), dt, P, BC, gx, gy, local_damping,
                     viscous_damping, B, FR, EV, ledger, diag)
         status = step_status(ledger[KINETIC], ledger[W_EXT], base, diag, drift_limit, dt, dx_limit)
+        if status == REBUILD and not stale(P[0], q_ref, diag, drift_limit):
+            status = OK
         if status != OK:
             return s + 1, status
     return nsteps, OK

@@ -16,6 +16,10 @@ OK, REBUILD, NOT_FINITE, BLOWUP, RUNAWAY = 0, 1, 2, 3, 4
 BLOWUP_FACTOR, ENERGY_FLOOR = 10.0, 1e-20
 # a disc may not move more than RUNAWAY_FRACTION of the smallest radius in one step
 RUNAWAY_FRACTION = 0.2
+# contacts are searched within a skin; a disc may drift DRIFT_FRACTION skin before the
+# next search (two discs then close a gap by at most 2 x 0.45 skin < skin)
+DRIFT_FRACTION = 0.45
+SQRT2 = 2.0 ** 0.5
 # break-event columns: ev_int = (bond, step, mode); ev_flt = (stored energy, x, y,
 # released energy, released force on i: fx, fy, released moments on i and j)
 EV_STORED, EV_X, EV_Y, EV_RELEASED, EV_FX, EV_FY, EV_MI, EV_MJ = range(8)

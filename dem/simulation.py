@@ -46,6 +46,14 @@ class BreakRecord:
     released: np.ndarray
 
 
+def boundary_dofs(fixed, fext, m):
+    """The integrator's view of the supports and loads: 1/m on free DOFs and 0 on
+    supported or loaded ones (3, N), and the (component, particle) lists of the latter."""
+    boundary = fixed | (fext != 0.0)
+    bk, bp = np.nonzero(boundary)
+    return np.where(boundary, 0.0, 1.0 / m), bk.astype(np.int64), bp.astype(np.int64)
+
+
 def relax(sim, advance, ratio, tol, max_steps, check_every, local_damping, min_steps):
     """Advance `sim` (a Simulation) with local damping in chunks of check_every steps
     until ratio() < tol after more than min_steps; the stable step is shrunk for the
@@ -76,7 +84,7 @@ class Simulation:
     local_damping: Cundall coefficient (0.7 for dynamic relaxation, 0 for dynamics);
     viscous_damping: mass-proportional coefficient c [1/s]; contacts: search for new
     contacts between unbonded pairs (cell list with a skin, rebuilt when a particle
-    moved more than 0.35 skin); gravity (gx, gy) [m/s^2].
+    moved more than 0.45 skin); gravity (gx, gy) [m/s^2].
     bond_model: 'brittle' (linear to the strength, then released) or 'softening' (linear
     softening in tension to w_f = 2 G_f/sigma_t); fracture_correction: the paper's
     kinetic-energy correction of every break to G_f A_c (dem.fracture), with the bank
@@ -222,12 +230,6 @@ class Simulation:
         idx = self._particles(which)
         self.fext[0, idx], self.fext[1, idx], self.fext[2, idx] = fx, fy, moment
 
-    def _boundary_dofs(self):
-        """Flags and (component, particle) lists of supported or loaded DOFs."""
-        boundary = self.fixed | (self.fext != 0.0)
-        bk, bp = np.nonzero(boundary)
-        return boundary, bk.astype(np.int64), bp.astype(np.int64)
-
     def _external(self):
         """Applied loads plus gravity on every DOF (3, N)."""
         fext = self.fext.copy()
@@ -296,9 +298,9 @@ class Simulation:
         """Tuples of arrays the kernels take: particles P, supports/loads BC, bonds B,
         contacts C, fracture options FR, break events EV (the kernels update them in place)."""
         b, c = self.bonds, self.contact_arrays
-        boundary, bk, bp = self._boundary_dofs()
+        free_minv, bk, bp = boundary_dofs(self.fixed, self.fext, self.m)
         P = (self.q, self.v, self.f, self.f_released, self.m)
-        BC = (boundary, bk, bp, self.fixed, self.vpres, self.fext, self.fb_prev, self.dx_prev)
+        BC = (free_minv, bk, bp, self.fixed, self.vpres, self.fext, self.fb_prev, self.dx_prev)
         B = (b.i, b.j, b.L0, b.ratio_i, b.area, b.kn, b.ks, b.us, b.state, b.sigma_t, b.cohesion, b.tan_phi,
              b.w, b.gf)
         C = (c["i"], c["j"], c["ratio"], c["L0"], c["kn"], c["ks"], c["us"])
@@ -314,14 +316,16 @@ class Simulation:
 
     @property
     def drift_limit(self) -> float:
-        return 0.35 * self.skin if self.contacts else np.inf
+        """How far a disc may move before the contacts are searched again [m]."""
+        return kr.DRIFT_FRACTION * self.skin if self.contacts else np.inf
 
     def _advance(self, nsteps):
         while nsteps > 0:
             P, BC, B, C, FR, EV = self.kernel_args()
             done, status = kr.advance(
                 nsteps, self.step_count, self.dt, self.ramp_steps, P, BC, self.gravity[0], self.gravity[1],
-                self.local_damping, self.viscous_damping, self.drift_limit, self.energy_now(), self.dx_limit,
+                self.local_damping, self.viscous_damping, self.drift_limit, self.q_ref, self.energy_now(),
+                self.dx_limit,
                 B, C, FR, self.material.mu, EV,
                 self.ledger, self.diag)
             self.step_count += done
@@ -337,13 +341,8 @@ class Simulation:
         """Act on a kernel status: diagnose a blow-up, rebuild a stale contact list."""
         if status in (kr.NOT_FINITE, kr.BLOWUP, kr.RUNAWAY):
             raise SimulationError(self.diagnose(status))
-        if status == kr.REBUILD:
-            # the drift bound was reached: rebuild only if a particle really drifted that far
-            drift = np.abs(self.q[:2] - self.q_ref[:2]).max()
-            if drift > self.drift_limit:
-                self.rebuild_contacts()
-            else:
-                self.diag[kr.MAX_DRIFT] = drift
+        if status == kr.REBUILD:  # a disc drifted drift_limit since the last search
+            self.rebuild_contacts()
 
     def diagnose(self, status=kr.NOT_FINITE) -> str:
         """Name the step, the fastest (or non-finite) particle and the likely cause."""

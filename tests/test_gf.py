@@ -111,7 +111,9 @@ def test_check_curve_without_lines_names_the_point():
         check_curve([0, 1e-6, 1e-6, 2e-6, 3e-6], [1, 2, 3, 4, 5])
 
 
-SMALL = dict(radius=0.4e-3, model="softening", specimen=Specimen(width=0.008, height=0.008))
+# four packings side by side (their mean): one alone scatters W(G_f) by ~10 % between
+# nearby G_f (the crack path switches), enough to move the root by more than 5 %
+SMALL = dict(radius=0.4e-3, model="softening", specimen=Specimen(width=0.008, height=0.008, copies=4))
 
 
 def test_synthetic_back_analysis_on_the_same_packing_recovers_gf():
