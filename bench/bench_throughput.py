@@ -55,10 +55,10 @@ def _loop_pair_step(n, step, dt, P, B, C, FR, mu, EV, ledger, diag):
 @njit(cache=True)
 def _loop_bonds(n, step, dt, P, B, FR, mu, EV, ledger, diag):
     q, v, f, fr, m = P
-    bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi, w, gf = B
+    bi, bj, L0, ratio, area, kn, ks, us, state, f_t, f_c, tan_phi, w, gf = B
     ev_int, ev_flt, ev_count = EV
     for s in range(n):
-        kr.bond_forces(q, v, f, fr, bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi,
+        kr.bond_forces(q, v, f, fr, bi, bj, L0, ratio, area, kn, ks, us, state, f_t, f_c, tan_phi,
                        w, gf, FR[0], mu, dt, step + s, s == n - 1, ev_int, ev_flt, ev_count, ledger, diag)
 
 
@@ -86,7 +86,7 @@ def _loop_integrate(n, dt, P, BC, ledger, diag):
 
 
 @njit(cache=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"}, error_model="numpy")
-def _lean_bonds(n, q, v, f, bi, bj, L0, ratio_i, kn, ks, us, dt, check, sigma_t, cohesion, tan_phi, area):
+def _lean_bonds(n, q, v, f, bi, bj, L0, ratio_i, kn, ks, us, dt, check, f_t, f_c, tan_phi):
     """What-if, not the model's kernel: the intact-bond path of dem.kernels.bond_forces
     (same frame, shear increment, forces and moments) without the energy sum and the
     force sum; with check, the tensile / Mohr-Coulomb test too (breaks not handled:
@@ -94,8 +94,8 @@ def _lean_bonds(n, q, v, f, bi, bj, L0, ratio_i, kn, ks, us, dt, check, sigma_t,
     broken = 0
     for _ in range(n):
         for b in range(bi.shape[0]):
-            i = bi[b]
-            j = bj[b]
+            i = np.uint64(bi[b])
+            j = np.uint64(bj[b])
             dx = q[0, j] - q[0, i]
             dy = q[1, j] - q[1, i]
             d = np.sqrt(dx * dx + dy * dy)
@@ -107,10 +107,8 @@ def _lean_bonds(n, q, v, f, bi, bj, L0, ratio_i, kn, ks, us, dt, check, sigma_t,
             s = us[b] + ((v[0, j] - v[0, i]) * (-ny) + (v[1, j] - v[1, i]) * nx - li * v[2, i] - lj * v[2, j]) * dt
             fn = kn[b] * (d - L0[b])
             fs = ks[b] * s
-            if check:
-                a = area[b]
-                if fn >= sigma_t[b] * a or abs(fs) >= cohesion[b] * a - fn * tan_phi[b]:
-                    broken += 1
+            if check and (fn >= f_t[b] or abs(fs) >= f_c[b] - fn * tan_phi[b]):
+                broken += 1
             us[b] = s
             fx = fn * nx - fs * ny
             fy = fn * ny + fs * nx
@@ -151,11 +149,11 @@ def profile(sim, steps: int) -> dict:
     out["pair_step"] = _best(_loop_pair_step, steps, step, dt, P, B, C, FR, mu, EV, ledger, diag) / steps
     out["bond_forces"] = _best(_loop_bonds, steps, step, dt, P, B, FR, mu, EV, ledger, diag) / steps
     q, v, f = P[0], P[1], P[2]
-    bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi = B[:12]
+    bi, bj, L0, ratio, area, kn, ks, us, state, f_t, f_c, tan_phi = B[:12]
     out["lean_bonds"] = _best(_lean_bonds, steps, q, v, f, bi, bj, L0, ratio, kn, ks, us, dt, False,
-                              sigma_t, coh, tan_phi, area) / steps
+                              f_t, f_c, tan_phi) / steps
     out["lean_bonds_checked"] = _best(_lean_bonds, steps, q, v, f, bi, bj, L0, ratio, kn, ks, us, dt, True,
-                                      sigma_t, coh, tan_phi, area) / steps
+                                      f_t, f_c, tan_phi) / steps
     out["contact_forces"] = _best(_loop_contacts, steps, dt, P, C, mu, ledger, diag) / steps
     # integration moves the copies under frozen forces: harmless for timing
     out["update_step"] = _best(_loop_update, steps, int(EV[2][0]), dt, P, BC, B, FR, EV, ledger, diag) / steps

@@ -78,10 +78,12 @@ def _frictional(dn, us, dus, kn, ks, mu):
 
 @njit(**FAST)
 def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
-                sigma_t, cohesion, tan_phi, w, gf, model, mu, dt, step, measure, ev_int, ev_flt, ev_count,
+                f_t, f_c, tan_phi, w, gf, model, mu, dt, step, measure, ev_int, ev_flt, ev_count,
                 ledger, diag):
     """Add bond forces to f; break bonds that reach their strength; broken bonds act
-    as frictional contacts with zero-force distance L0. The stored energies (ledger
+    as frictional contacts with zero-force distance L0. Strengths as forces: tensile
+    f_t = sigma_t A_c, Mohr-Coulomb |Fs| < f_c - Fn tan(phi) with f_c = c A_c (Fn > 0 in
+    tension). The stored energies (ledger
     U_BOND, U_CONTACT) and the force sum (diag SUM_PAIR_FORCE) are summed only when
     `measure` (dissipation is booked every step). Every break is recorded:
     ev_int[k] = (bond, step, mode), ev_flt[k] = (stored energy, x_mid, y_mid).
@@ -105,15 +107,15 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
             a = area[b]
             mode = 0
             if model == SOFTENING and gf[b] > 0.0:
-                fn, w[b], dissipated, separated = softening_update(dn, w[b], kn[b], a, sigma_t[b], gf[b])
+                fn, w[b], dissipated, separated = softening_update(dn, w[b], kn[b], a, f_t[b] / a, gf[b])
                 ledger[D_FRAC] += dissipated
                 if separated:
                     mode = 1
             else:
                 fn = kn[b] * dn
-                if fn >= sigma_t[b] * a:
+                if fn >= f_t[b]:
                     mode = 1
-            if mode == 0 and abs(fs) >= cohesion[b] * a - fn * tan_phi[b]:
+            if mode == 0 and abs(fs) >= f_c[b] - fn * tan_phi[b]:
                 mode = 2
             if mode == 0:
                 us[b] = s
@@ -289,12 +291,12 @@ def pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag, measure=True):
     bond adjacency pointers and bond ids, owed energy per bond, drain fraction);
     EV = (ev_int, ev_flt, ev_count). Returns the number of break events before this step."""
     q, v, f, fr, m = P
-    bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi, w, gf = B
+    bi, bj, L0, ratio, area, kn, ks, us, state, f_t, f_c, tan_phi, w, gf = B
     ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us = C
     ev_int, ev_flt, ev_count = EV
     f[:, :] = 0.0
     k0 = ev_count[0]
-    bond_forces(q, v, f, fr, bi, bj, L0, ratio, area, kn, ks, us, state, sigma_t, coh, tan_phi,
+    bond_forces(q, v, f, fr, bi, bj, L0, ratio, area, kn, ks, us, state, f_t, f_c, tan_phi,
                 w, gf, FR[0], mu, dt, step, measure, ev_int, ev_flt, ev_count, ledger, diag)
     contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, measure, ledger, diag)
     return k0

@@ -301,8 +301,8 @@ class Simulation:
         free_minv, bk, bp = boundary_dofs(self.fixed, self.fext, self.m)
         P = (self.q, self.v, self.f, self.f_released, self.m)
         BC = (free_minv, bk, bp, self.fixed, self.vpres, self.fext, self.fb_prev, self.dx_prev)
-        B = (b.i, b.j, b.L0, b.ratio_i, b.area, b.kn, b.ks, b.us, b.state, b.sigma_t, b.cohesion, b.tan_phi,
-             b.w, b.gf)
+        B = (b.i, b.j, b.L0, b.ratio_i, b.area, b.kn, b.ks, b.us, b.state, b.sigma_t * b.area,
+             b.cohesion * b.area, b.tan_phi, b.w, b.gf)  # strengths as forces
         C = (c["i"], c["j"], c["ratio"], c["L0"], c["kn"], c["ks"], c["us"])
         FR = (BOND_MODELS[self.bond_model], self.fracture_correction, self._adj_ptr, self._adj_bond,
               self.owed, self.drain)
