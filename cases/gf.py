@@ -1,10 +1,13 @@
 """`brittle gf`: back-analysis of the fracture energy G_f (paper.md section 4, steps 1-9).
 
-Scene (step 1): the notched direct-tension specimen of cases.size_objectivity, by default
-10 x 10 mm, mean radius 0.4 mm (165 discs), notch 0.2 W, top band pulled at 0.05 m/s
-(work within 1 % of 0.01 m/s), as 8 independent packings of thickness t/8 each (their
-mean: one packing's work of fracture scatters by about 30 % between seeds); the other
-strength inputs (sigma_t = 3 MPa, c = 9 MPa, phi = 30 deg) are fixed (step 2).
+Scene (step 1): the double-edge-notched direct-tension specimen of
+cases.size_objectivity, by default 2.5 x 0.25 m, mean radius 20 mm (413 discs a
+packing), notches 0.2 W from both sides (ligament 1.5 m = 7.5 l_ch at G_f = 60: the
+crack localises), top band pulled at 0.01 m/s (about 150 wave transits of H to
+separation), as COPIES independent packings of thickness t/COPIES each (their mean: one
+packing's work of fracture scatters by about 15 % between seeds, the mean of k by
+15 %/sqrt(k)); the other strength inputs (sigma_t = 3 MPa, c = 9 MPa, phi = 30 deg) are
+fixed (step 2). docs/results.md gives the reasons and the measured scatter.
 Bond model: the softening bond by default, because its dissipation G_f A_c per
 separated bond makes W_c grow smoothly with G_f; 'correction' (the paper's
 kinetic-energy correction, undamped) is the alternative, whose work depends on G_f only
@@ -29,13 +32,13 @@ import numpy as np
 
 from brittle import checks
 from brittle.atomic import save_figure, write_json
-from calibration.gf import (Curve, Loading, back_analysis, check_curve, displacement_run, force_dropped,
+from calibration.gf import (Curve, Loading, back_analysis, check_curve, displacement_run,
                             geometric_trials, read_curve, trial_work)
-from cases.size_objectivity import MATERIAL, MAX_OPENING, Specimen, notched_tension
+from cases.size_objectivity import MATERIAL, MAX_OPENING, Specimen, notched_tension, separation
 from coupling.output import write_csv
 
 BOND_MODELS = ("softening", "correction")
-SCENE = {"radius": 0.4e-3, "width": 0.01, "height": 0.01, "notch": 0.2, "velocity": 0.05, "copies": 8}
+SCENE = {"radius": 20e-3, "width": 2.5, "height": 0.25, "notch": 0.2, "velocity": 0.01, "copies": 128}
 TRIAL_SEED, EXPERIMENT_SEED = 1, 2
 G_REF = 50.0
 
@@ -49,7 +52,7 @@ def synthetic_experiment(factory, gf: float, velocity: float, samples: int = 100
     """The synthetic test: factory(gf) loaded to complete separation (or MAX_OPENING w_f)."""
     sim, loaded = factory(gf)
     wf = 2.0 * gf / MATERIAL.tensile_strength
-    run = displacement_run(sim, loaded, Loading(velocity, MAX_OPENING * wf, samples), stop=force_dropped)
+    run = displacement_run(sim, loaded, Loading(velocity, MAX_OPENING * wf, samples), stop=separation(sim, loaded))
     return check_curve(run["displacement"], run["force"], "synthetic experiment")
 
 
@@ -87,6 +90,7 @@ def add_parser(sub):
     p.add_argument("--height", type=float, default=SCENE["height"], help="m (default %(default)g)")
     p.add_argument("--notch", type=float, default=SCENE["notch"], help="notch / width (default %(default)g)")
     p.add_argument("--velocity", type=float, default=SCENE["velocity"], help="m/s (default %(default)g)")
+    p.add_argument("--single-notch", action="store_true", help="one edge notch instead of two")
     p.add_argument("--copies", type=int, default=SCENE["copies"],
                    help="independent packings averaged in one scene (default %(default)s)")
     p.add_argument("--seed", type=int, default=TRIAL_SEED, help="packing seed of the trials (default %(default)s)")
@@ -145,7 +149,7 @@ def run(args) -> dict:
     specimen = replace(Specimen(), width=checks.positive("width", args.width),
                        height=checks.positive("height", args.height),
                        notch=checks.in_range("notch", args.notch, 0.0, 1.0, hi_open=True),
-                       copies=checks.positive_int("copies", args.copies))
+                       copies=checks.positive_int("copies", args.copies), double=not args.single_notch)
     velocity = checks.positive("velocity", args.velocity)
     common = dict(radius=checks.positive("radius", args.radius), model=args.bond_model, specimen=specimen)
     synthetic = None if args.synthetic_gf is None else checks.positive("synthetic_gf", args.synthetic_gf)

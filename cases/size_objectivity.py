@@ -1,15 +1,18 @@
 """Size objectivity of the fracture energy (paper.md section 3, theory-notes 'Energy of a
 breaking bond'): a notched direct-tension specimen at several resolutions and bond models.
 
-Specimen W x H (default 20 x 20 mm, t = 1 m): random packing of discs with mean radius r
-(radii uniform, std/mean = 0.15), area fraction 0.85, baseline springs. Bottom band
-(2 r thick) clamped; top band clamped in x and theta and pulled along +y at velocity v,
-ramped over 5 elastic-wave transits of H. Notch: the bonds crossing y = H/2 at
-x < 0.2 W are cut (they act as frictional contacts), ligament L = 0.8 W.
+Specimen W x H (default 2.5 x 1.0 m, t = 1 m; see Specimen for why it is that large):
+random packing of discs with mean radius r (radii uniform, std/mean = 0.15), area
+fraction 0.85, baseline springs. Bottom band (2 r thick) clamped; top band clamped in x
+and theta and pulled along +y at velocity v, ramped over 5 elastic-wave transits of H.
+Notches: the bonds crossing y = H/2 at x < 0.2 W and (double, the default) at
+x > 0.8 W are cut (they act as frictional contacts), ligament L = 0.6 W (0.8 W single).
 Bond models: 'brittle' (linear to sigma_t, released), 'correction' (the paper's
 kinetic-energy correction with its bank), 'softening' (linear softening to
-w_f = 2 G_f / sigma_t). A run ends at complete separation (boundary force below 2 % of
-its peak over 10 samples after the peak) or at 12 w_f of displacement.
+w_f = 2 G_f / sigma_t). A run ends at complete separation: the boundary force stayed
+below 2 % of its peak over 10 samples after the peak, or TAIL samples after no path of
+intact bonds joins the two clamped bands any more (an undamped specimen keeps ringing);
+else at 12 w_f of displacement.
 
 Measures (A_b: sum of A_c over the bonds broken during the run, L t: ligament area):
     D_frac / A_b           fracture dissipation booked per broken area
@@ -49,31 +52,43 @@ MODELS = {"brittle": {"bond_model": "brittle", "fracture_correction": False},
 DAMPING = {"brittle": 0.7, "correction": 0.0, "softening": 0.7}
 MATERIAL = Material(E=30e9, nu=0.2, rho=2500.0, tensile_strength=3e6, cohesion=9e6, friction_angle=30.0,
                     fracture_energy=50.0)
-RADII = (1.0e-3, 0.5e-3, 0.25e-3)
+RADII = (80e-3, 40e-3, 20e-3)
+VELOCITY = 0.003  # m/s
 SEPARATION_FRACTION, SEPARATION_WINDOW = 0.02, 10
+TAIL = 100  # samples after the bands came apart, for an undamped (ringing) specimen
 MAX_OPENING = 12.0  # run limit in w_f
 
 
 @dataclass(frozen=True)
 class Specimen:
-    """Notched direct-tension specimen: box [m], notch length as a fraction of the width,
+    """Notched direct-tension specimen: box [m], notch length as a fraction of the width
+    (double: notches from both sides, symmetric, so the crack has no bending to follow),
     packing (area fraction, radius std/mean), clamped bands (in mean radii), the ramp of
     the loading velocity (in elastic-wave transits of the height), and `copies`: that many
     independent packings side by side (seeds seed + 1000 k), each of thickness t/copies, so
-    that forces and energies are their mean per thickness t."""
+    that forces and energies are their mean per thickness t.
 
-    width: float = 0.02
-    height: float = 0.02
+    Size: the scale is the characteristic length l_ch = E G_f / sigma_t^2 (167 mm for the
+    default material). A crack localises only in a ligament of many l_ch (here 1.5 m = 9
+    l_ch); a specimen of a few cm with rock-like G_f is ductile (the whole section
+    softens). The coarsest resolution must keep G_f above the bond's own elastic energy
+    sigma_t^2 r / E (l_ch > r, w_f > the elastic opening): r = 80 mm gives l_ch / r = 2.1.
+    Only W/l_ch, H/l_ch, r/l_ch and the rate in wave transits matter (gravity is off), so
+    a 2.5 m specimen of this material is a 25 mm one with G_f / 100 (docs/results.md)."""
+
+    width: float = 2.5
+    height: float = 1.0
     notch: float = 0.2
     area_fraction: float = 0.85
     spread: float = 0.15
     band: float = 2.0
     ramp_transits: float = 5.0
     copies: int = 1
+    double: bool = False
 
     @property
     def ligament(self) -> float:
-        return (1.0 - self.notch) * self.width
+        return (1.0 - (2.0 if self.double else 1.0) * self.notch) * self.width
 
 
 def notch_bonds(x, y, bonds, height: float, length: float) -> np.ndarray:
@@ -105,7 +120,11 @@ def notched_tension(radius: float, model: str = "softening", *, gf: float | None
     bonds = install_bonds(x, y, r, packs[0].default_gap, material.thickness)
     baseline_stiffness(bonds, material)
     bonds.set_strength(material)
-    bonds.state[notch_bonds(x - copy * pitch, y, bonds, s.height, s.notch * s.width)] = BROKEN_TENSILE
+    xl = x - copy * pitch
+    cut = notch_bonds(xl, y, bonds, s.height, s.notch * s.width)
+    if s.double:
+        cut |= notch_bonds(s.width - xl, y, bonds, s.height, s.notch * s.width)
+    bonds.state[cut] = BROKEN_TENSILE
     damping = DAMPING[model] if local_damping is None else local_damping
     sim = Simulation(x, y, r, bonds, material, local_damping=damping, **MODELS[model])
     band = s.band * radius
@@ -118,6 +137,32 @@ def notched_tension(radius: float, model: str = "softening", *, gf: float | None
     return sim, top
 
 
+def disconnected(sim, a, b) -> bool:
+    """No path of intact bonds joins particle sets a and b."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    bonds = sim.bonds
+    ok = bonds.state == 0
+    g = coo_matrix((np.ones(int(ok.sum())), (bonds.i[ok], bonds.j[ok])), shape=(sim.n, sim.n))
+    lab = connected_components(g, directed=False)[1]
+    return not np.intersect1d(lab[np.asarray(a)], lab[np.asarray(b)]).size
+
+
+def separation(sim, top, tail: int = TAIL):
+    """stop(force) for displacement_run: complete separation (module docstring)."""
+    bottom = np.setdiff1d(np.flatnonzero(sim.fixed[1]), top)
+    apart = []
+
+    def stop(force) -> bool:
+        if force_dropped(force, SEPARATION_FRACTION, SEPARATION_WINDOW):
+            return True
+        if not apart and len(force) % SEPARATION_WINDOW == 0 and disconnected(sim, bottom, top):
+            apart.append(len(force))
+        return bool(apart) and len(force) - apart[0] >= tail
+    return stop
+
+
 def softening_dissipation(bonds) -> np.ndarray:
     """Energy each bond's softening has dissipated: sigma_t A (w - w^2 / (2 w_f))."""
     wf = 2.0 * bonds.gf / bonds.sigma_t
@@ -125,7 +170,7 @@ def softening_dissipation(bonds) -> np.ndarray:
     return bonds.sigma_t * bonds.area * (w - w**2 / (2.0 * wf))
 
 
-def measure(radius: float, model: str, velocity: float = 0.01, *, specimen: Specimen = Specimen(),
+def measure(radius: float, model: str, velocity: float = VELOCITY, *, specimen: Specimen = Specimen(),
             material: Material = MATERIAL, seed: int = 1, local_damping: float | None = None) -> dict:
     """Load one specimen to complete separation and measure its fracture energy (module
     docstring); returns one table row with the whole ledger and the curve."""
@@ -133,8 +178,7 @@ def measure(radius: float, model: str, velocity: float = 0.01, *, specimen: Spec
     sim, top = notched_tension(radius, model, specimen=specimen, material=material, seed=seed,
                                local_damping=local_damping)
     wf = 2.0 * material.fracture_energy / material.tensile_strength
-    run = displacement_run(sim, top, Loading(velocity, MAX_OPENING * wf, samples=2000),
-                           stop=lambda F: force_dropped(F, SEPARATION_FRACTION, SEPARATION_WINDOW))
+    run = displacement_run(sim, top, Loading(velocity, MAX_OPENING * wf, samples=2000), stop=separation(sim, top))
     e = run["energy"]
     brk = sim.breaks()
     a_b = float(brk.area.sum())
@@ -164,6 +208,10 @@ def measure(radius: float, model: str, velocity: float = 0.01, *, specimen: Spec
         "diffuse_dissipation": float(soft[intact].sum()),
         "softened_intact": int(np.count_nonzero(intact & (sim.bonds.w > 0))),
         "work_of_fracture": (e["boundary_work"] - u_end) / lig,
+        "work_per_broken_area": (e["boundary_work"] - u_end) / a_b if a_b else float("nan"),
+        "peak_elastic": float(np.max(run["bond_energy"] + run["contact_energy"])),
+        "stored_over_owed": (float(np.max(run["bond_energy"] + run["contact_energy"]))
+                             / (material.fracture_energy * a_b) if a_b else float("nan")),
         "elastic_left": u_end, "damping_share": e["damping_dissipation"] / e["boundary_work"],
         **{k: e[k] for k in e}, "wall": time.perf_counter() - t0,
         "curve": {k: run[k] for k in ("displacement", "force", "boundary_work")},
@@ -175,7 +223,7 @@ def _measure_case(case: dict) -> dict:
     return measure(**case)
 
 
-def study(radii=RADII, models=tuple(MODELS), velocity: float = 0.01, *, specimen: Specimen = Specimen(),
+def study(radii=RADII, models=tuple(MODELS), velocity: float = VELOCITY, *, specimen: Specimen = Specimen(),
           material: Material = MATERIAL, seed: int = 1, local_damping: float | None = None,
           rate_check: bool = True, workers: int = 2) -> dict:
     """Every (model, radius) at `velocity`, and with rate_check every model on the coarsest
@@ -209,7 +257,8 @@ def rate_row(fast: dict, slow: dict) -> dict:
 TABLE = (("model", "model", "{}"), ("r̄ (mm)", "radius", "{:.3g}"), ("N", "particles", "{}"),
          ("breaks (shear)", None, None), ("A_b / L t", "broken_per_ligament", "{:.2f}"),
          ("D_frac / A_b (N/m)", "dfrac_per_area", "{:.4g}"), ("(D_frac + bank) / A_b", "paid_per_area", "{:.4g}"),
-         ("(W − U) / L t (N/m)", "work_of_fracture", "{:.4g}"), ("W (J/m)", "boundary_work", "{:.4g}"),
+         ("(W − U) / L t (N/m)", "work_of_fracture", "{:.4g}"), ("(W − U) / A_b", "work_per_broken_area", "{:.4g}"),
+         ("U_peak / G_f A_b", "stored_over_owed", "{:.2f}"), ("W (J/m)", "boundary_work", "{:.4g}"),
          ("D_damp / W", "damping_share", "{:.1%}"), ("residual / W", "residual_fraction", "{:+.2e}"),
          ("separated", "separated", "{}"))
 # where the energy went (J/m): D_frac split for the softening bond, the bank, the other sinks
@@ -324,12 +373,13 @@ def main(argv=None) -> int:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--radii", type=float, nargs="+", default=[r * 1e3 for r in RADII], help="mean radii, mm")
     p.add_argument("--models", nargs="+", default=list(MODELS), choices=list(MODELS))
-    p.add_argument("--velocity", type=float, default=0.01, help="top velocity, m/s (default %(default)g)")
+    p.add_argument("--velocity", type=float, default=VELOCITY, help="top velocity, m/s (default %(default)g)")
     p.add_argument("--gf", type=float, default=MATERIAL.fracture_energy, help="G_f, J/m^2 (default %(default)g)")
     p.add_argument("--damping", type=float, default=None,
                    help="local damping for every model (default: 0.7 brittle and softening, 0 correction)")
     p.add_argument("--width", type=float, default=Specimen.width, help="m (default %(default)g)")
     p.add_argument("--height", type=float, default=Specimen.height, help="m (default %(default)g)")
+    p.add_argument("--single-notch", action="store_true", help="one edge notch instead of two")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--no-rate-check", action="store_true", help="skip the velocity halving on the coarsest")
@@ -338,7 +388,8 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     try:
         material = replace(MATERIAL, fracture_energy=checks.positive("gf", args.gf))
-        specimen = Specimen(width=checks.positive("width", args.width), height=checks.positive("height", args.height))
+        specimen = Specimen(width=checks.positive("width", args.width), height=checks.positive("height", args.height),
+                            double=not args.single_notch)
         res = study([r * 1e-3 for r in args.radii], args.models, checks.positive("velocity", args.velocity),
                     specimen=specimen, material=material, seed=args.seed, local_damping=args.damping,
                     rate_check=not args.no_rate_check, workers=args.workers)
