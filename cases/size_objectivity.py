@@ -84,7 +84,7 @@ class Specimen:
     band: float = 2.0
     ramp_transits: float = 5.0
     copies: int = 1
-    double: bool = False
+    double: bool = True
 
     @property
     def ligament(self) -> float:

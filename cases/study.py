@@ -22,13 +22,13 @@ FIDELITY = {
         "reference": ["--elements", "20000"],
         "calibrate": ["--conditions", "2,3,4", "--no-heldout", "--elements", "20000", "--two-parameter-nu", "0"],
         "ucs": ["--particles", "3000", "--strain-rate", "0.4"],
-        "gf": ["--synthetic-gf", "60", "--n-trials", "3"],
+        "gf": ["--synthetic-gf", "60", "--n-trials", "3", "--copies", "16"],
     },
     "balanced": {
         "reference": ["--elements", "91612"],
         "calibrate": [],
         "ucs": ["--particles", "13097", "--strain-rate", "0.1"],
-        "gf": ["--synthetic-gf", "60"],
+        "gf": ["--synthetic-gf", "60", "--copies", "32"],  # about 1 min; the default 128 copies: 3.5 min
     },
     "accurate": {
         "reference": ["--elements", "183224"],
