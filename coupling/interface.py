@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from dem.kernels import FAST
+from dem.kernels import FAST, slip_loss
 
 KINDS = ("frictionless", "frictional", "bonded")
 FRICTIONLESS, FRICTIONAL, BONDED = range(3)
@@ -84,7 +84,7 @@ def interface_forces(q, v, f, r, pq, pq0, pv, pf, face_start, face_sign, fX0, fo
         vey = (1.0 - s) * pv[1, oa] + s * pv[1, ob]
         su = us[c] + ((v[0, p] - vex) * tx + (v[1, p] - vey) * ty - r[p] * v[2, p]) * dt
         if kind != BONDED and delta >= 0.0:  # open: the shear energy it stored is released
-            lost += 0.5 * ks[c] * us[c] * us[c] if kind == FRICTIONAL else 0.0
+            lost += slip_loss(ks[c], us[c], su, 0.0) if kind == FRICTIONAL else 0.0
             us[c] = 0.0
             continue
         fn = -kn[c] * delta
@@ -95,8 +95,9 @@ def interface_forces(q, v, f, r, pq, pq0, pv, pf, face_start, face_sign, fX0, fo
             fs = -ks[c] * su
             if kind == FRICTIONAL and abs(fs) > mu * fn:
                 cap = mu * fn
-                lost += cap * (abs(su) - cap / ks[c])  # friction work: force times slip
-                su = -cap / ks[c] if fs > 0 else cap / ks[c]
+                capped = -cap / ks[c] if fs > 0 else cap / ks[c]
+                lost += slip_loss(ks[c], us[c], su, capped)
+                su = capped
                 fs = -ks[c] * su
         us[c] = su
         u += 0.5 * (kn[c] * delta * delta + ks[c] * su * su)

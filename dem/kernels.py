@@ -54,24 +54,34 @@ def _apply(f, i, j, fn, fs, nx, ny, li, lj):
 
 
 @njit(inline="always", **FAST)
+def slip_loss(ks, us, trial, s):
+    """Energy a Coulomb-capped shear spring dissipates in a step, as the leapfrog books
+    it: the trapezoid work of its force over the increment (trial - us) less the change
+    of its stored energy, 1/2 ks (us + s)(trial - us) - 1/2 ks (s^2 - us^2)
+    = 1/2 ks (us + s)(trial - s); zero while elastic (s = trial), mu |Fn| x slip in steady
+    sliding, 1/2 ks us trial when the contact opens (s = 0)."""
+    return 0.5 * ks * (us + s) * (trial - s)
+
+
+@njit(inline="always", **FAST)
 def _frictional(dn, us, dus, kn, ks, mu):
     """Compression-only normal spring and Coulomb-capped shear spring, from the stored
-    shear displacement us and this step's increment dus.
+    shear displacement us and this step's increment dus (trial s* = us + dus, capped to
+    s = sgn(s*) mu |Fn|/ks when ks |s*| > mu |Fn|; an open contact stores nothing: s = 0).
 
-    Returns Fn, Fs, the new (capped) shear displacement, the stored energy and the energy
-    dissipated: the friction work mu |Fn| * slip, slip = |us + dus| - mu |Fn|/ks, or on
-    separation the shear energy that was stored (an open contact stores nothing).
+    Returns Fn, Fs, s, the stored energy and the energy dissipated (slip_loss).
     """
     if dn >= 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.5 * ks * us * us
+        return 0.0, 0.0, 0.0, 0.0, slip_loss(ks, us, us + dus, 0.0)
     s = us + dus
     fn = kn * dn
     fs = ks * s
     cap = -mu * fn
     lost = 0.0
     if abs(fs) > cap:
-        lost = cap * (abs(s) - cap / ks)
-        s = cap / ks if fs > 0 else -cap / ks
+        capped = cap / ks if fs > 0 else -cap / ks
+        lost = slip_loss(ks, us, s, capped)
+        s = capped
         fs = ks * s
     return fn, fs, s, 0.5 * (kn * dn * dn + ks * s * s), lost
 

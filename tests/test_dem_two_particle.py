@@ -140,3 +140,35 @@ def test_timestep_refused_above_limit():
         sim.dt = 1.0001 * sim.dt_crit
     with pytest.raises(InputError, match="dt_crit"):
         pair(dt=2 * sim.dt_crit)
+
+
+def oblique_impact(friction_angle, safety):
+    """Disc 0 at (1, 1) m/s hits disc 1 at rest (unbonded, 45 degrees); returns the kinetic
+    energy before, the ledger after they separated and the final velocities."""
+    mat = Material(E=30e9, nu=0.25, friction_angle=friction_angle)
+    r = np.array([R, R])
+    x = np.array([0.0, 2 * R + 1e-5])
+    b = install_bonds(x, np.zeros(2), r, gap=1e-9)
+    assert b.n == 0
+    sim = Simulation(x, np.zeros(2), r, b, mat, safety=safety, contacts=True, skin=0.5 * R)
+    sim.v[:, 0] = [1.0, 1.0, 0.0]
+    ke0 = 0.5 * float(np.sum(sim.m * sim.v ** 2))
+    sim.run(int(4 * R / (1.0 * sim.dt)))
+    assert sim.v[0, 1] > 0.9 and sim.v[0, 0] < 0.1  # it hit and they separated
+    return ke0, sim.energy(), sim.v
+
+
+@pytest.mark.parametrize("safety", [0.8, 0.2])
+@pytest.mark.parametrize("friction_angle", [10.0, 30.0])
+def test_oblique_impact_books_friction_as_the_kinetic_energy_lost(friction_angle, safety):
+    """The friction booked equals the kinetic energy the impact loses, up to what the
+    discrete compression-only normal spring itself creates (the same impact without
+    friction: +1.9 % of the energy at safety 0.8, resolved in a few steps), to 1e-3."""
+    ke0, e0, _ = oblique_impact(0.0, safety)
+    created = e0["kinetic_energy"] - ke0
+    ke0, e, v = oblique_impact(friction_angle, safety)
+    assert np.all(v[2] < 0)  # friction spun both discs
+    assert e["contact_energy"] == 0.0
+    assert e["friction_dissipation"] > 0.01 * ke0
+    lost = ke0 - e["kinetic_energy"]
+    assert e["friction_dissipation"] == pytest.approx(lost + created, abs=1e-3 * ke0)

@@ -39,7 +39,7 @@ from dem.simulation import LEDGER_KEYS, Simulation, SimulationError
 ROCK = Material(E=30e9, nu=0.3, rho=2500.0)
 LINEAR = 1e-3      # ledger bound: elastic, no contact changes
 BREAKING = 1e-2    # ledger bound: bonds break, contacts open and close
-GRANULAR = 3e-2    # ledger bound: free granular flow
+GRANULAR = 3e-2    # ledger bound: free granular flow (chaotic: 0.5-1.2 % measured at safety 0.8)
 
 
 def numbers(text):
@@ -304,11 +304,6 @@ def test_every_bond_broken_frictional_granular_flow_at_small_safety():
     assert np.max(np.abs(residual_fraction(rec))) < GRANULAR
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "frictional collisions at the default safety 0.8 book more friction than the leapfrog dissipates: "
-    "the ledger residual of this collapse reaches -13 % of the gravity work (-1.8 % at safety 0.4, +0.4 % "
-    "at 0.2; frictionless: -1.5 % at 0.8). One oblique impact shows it: friction booked 14 % of the impact "
-    "energy while the disc loses 2.5 % of its kinetic energy (dem.kernels._frictional, force times slip)"))
 def test_every_bond_broken_frictional_granular_flow_at_default_safety():
     g, sim, rec, box = granular_collapse(30.0)
     check_flow(g, sim, rec, box)
