@@ -410,11 +410,38 @@ class CoupledRun:
         u = u_old + du
         F = fl.copy()  # external force on the platen DOFs: the load, and the reactions
         F[held] = (pl.K @ u)[held] - f_if[held] - fl[held]
-        pl.ledger[kr.W_EXT] += 0.5 * float((self._platen_load_prev + F) @ du)
+        # the platen jumps under the load of this moment (dead load: F du); the supports'
+        # reactions change with the prescribed motion (trapezoid)
+        work = float(fl[free] @ du[free]) + 0.5 * float((self._platen_load_prev[held] + F[held]) @ du[held])
         self._platen_load_prev = F
+        strain = 0.5 * float(u @ (pl.K @ u))
+        e0, f0 = self._interface_state()
         pl.q[:2] = pl.q0[:2] + u.reshape(-1, 2).T
+        e1, f1 = self._interface_state()
+        # A massless platen jumping to equilibrium dissipates what its inertia would have
+        # rung with: the work less the change of its strain energy and of the interface
+        # springs' energy at the particles' present positions, less what the jump gives
+        # the particles: their next leapfrog step integrates the interface force before
+        # the jump (at the last step) and after it, 1/2 (F1 - F0).dq more, dq = dt v.
+        given = 0.5 * self.dt * float(np.sum((f1 - f0) * self.dem.v))
+        pl.ledger[kr.W_EXT] += work
+        pl.ledger[kr.D_DAMP] += work - (strain - pl.ledger[P_STRAIN]) - (e1 - e0) - given
+        # the interface energy the ledger shows (the last step's) owes the jump's change
+        # until the next step recomputes it
+        self.iout[itf.U_IFACE] += (e1 - e0) + given
         pl.v[:2] = (du / (self.dt * nsteps)).reshape(-1, 2).T
-        pl.ledger[P_STRAIN] = 0.5 * float(u @ (pl.K @ u))
+        pl.ledger[P_STRAIN] = strain
+
+    def _interface_state(self):
+        """Energy of the interface springs [J] and their forces on the particles (3, N) at
+        the present positions, without taking a step."""
+        sim, pl, it = self.dem, self.pl, self.iface
+        out = self.iout.copy()
+        f = np.zeros_like(sim.f)
+        itf.interface_forces(sim.q, sim.v, f, sim.r, pl.q, pl.q0, pl.v, np.zeros_like(pl.f),
+                             pl.face_start, pl.face_sign, pl.fX0, pl.fowner, it["p"], it["face"], it["g0"],
+                             it["us"].copy(), it["kn"], it["ks"], it["kind"], self.mu_i, 0.0, out)
+        return float(out[itf.U_IFACE]), f
 
     def run(self, steps=None, *, until=None, record_every=0, callback=None, progress=None):
         """Advance `steps` steps, or until the simulated time `until` [s]. With record_every

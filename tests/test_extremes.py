@@ -533,15 +533,14 @@ def test_coupled_watchdog_names_the_time_step_in_use(pack200):
 
 
 # ----- quasi-static FE platens: the ledger -------------------------------------------------
-@pytest.mark.xfail(strict=True, reason=(
-    "the ledger of 'fe-static' platens does not close: residual_fraction "
-    "+0.084 .. +0.040 over 3000 steps with a 1000-step ramp (+0.44 with a sudden load on a 1 cm "
-    "specimen, +0.29 .. +0.37 in 300 steps at 50 000 discs, +0.02 after relax()); 'fe-dynamic' and "
-    "'rigid' close to 1e-8. CoupledRun._solve_platens_quasi_static books the load's work by a trapezoid "
-    "(half of F*du for a sudden load) and the energy the massless platen's Newton jumps take is not booked"))
-def test_fe_static_platens_close_the_ledger(pack200):
+@pytest.mark.parametrize("ramp, bound", [(1000, LINEAR), (1, BREAKING)])
+def test_fe_static_platens_close_the_ledger(pack200, ramp, bound):
+    """Massless platens jump to equilibrium after every step: the jumps' dissipation is
+    booked (platen damping) and the ledger closes, ramped (measured 1e-5) or sudden
+    (1.5e-3: half the first jump's work is dissipated, as for any dead load)."""
     run = calibration_scene(pack200, platens=PlatenSpec(model="fe-static"),
-                            loading=Pressure(1e6, ramp_steps=1000)).build()
+                            loading=Pressure(1e6, ramp_steps=ramp)).build()
     rec = run.run(3000, record_every=500)
     assert finite(run)
-    assert np.max(np.abs(rec["residual_fraction"])) < LINEAR
+    assert np.all(rec["damping_dissipation"] > 0)
+    assert np.max(np.abs(rec["residual_fraction"])) < bound
