@@ -56,7 +56,7 @@ def energy_alpha(pack, material: Material) -> float:
 
 
 def build(pack, material, *, platens="none", strain_rate=0.1, ramp_fraction=0.05, alpha=1.0,
-          platen_friction=0.3, local_damping=0.7, safety=0.8, skin=None, platen_model="fe-dynamic"):
+          platen_friction=0.3, local_damping=0.7, safety=0.8, skin=None, platen_model="fe-dynamic", top="free"):
     """The loaded scene: top velocity v = strain_rate * H, ramped over ramp_fraction of the
     time to 1000 microstrain; Cundall local damping (PFC's default 0.7 for quasi-static
     tests; its dissipation is booked in the ledger)."""
@@ -66,8 +66,12 @@ def build(pack, material, *, platens="none", strain_rate=0.1, ramp_fraction=0.05
     kw = dict(calibration=alpha, local_damping=local_damping, safety=safety, contacts=True, skin=skin)
     probe = Scene(pack, material, platens=None, loading=Velocity(-v), **kw).build()
     ramp = int(ramp_fraction * 1e-3 / strain_rate / probe.dt)
+    checks.choice("top", top, ("free", "held"))
     if platens == "none":
-        return Scene(pack, material, platens=None, loading=Velocity(-v, ramp), **kw).build()
+        run = Scene(pack, material, platens=None, loading=Velocity(-v, ramp), **kw).build()
+        if top == "held":  # the driven discs also held in x: a rough (fully bonded) top end
+            run.dem.fix(run.top_particles, dofs=("x",))
+        return run
     return Scene(pack, material, platens=PlatenSpec(model=platen_model), interface="frictional",
                  interface_friction=platen_friction, loading=Velocity(-v, ramp), **kw).build()
 
@@ -98,19 +102,24 @@ class Probe:
         return self.run.reaction_bottom() / (self.W * self.run.scene.material.thickness)
 
 
-def through_going(run, box) -> bool:
+def crack_state(run, box) -> tuple[bool, bool]:
+    """(through-going along some axis, cut) for the breaks so far (dem.indices.penetration):
+    cluster extents from the positions of the elastic state, so that fragments pushed out
+    of the box late in the softening do not make a crack look longer than the material it
+    crossed."""
     rec = run.dem.breaks()
     if rec.bond.size == 0:
-        return False
-    b = run.dem.bonds
-    pen = indices.penetration(b.i[rec.bond], b.j[rec.bond], run.dem.q[0], run.dem.q[1], run.dem.r, box,
-                              rec.area, links=(b.i, b.j))
-    return bool(pen.through_going.any())
+        return False, False
+    b, q0 = run.dem.bonds, run.dem.q0
+    pen = indices.penetration(b.i[rec.bond], b.j[rec.bond], q0[0], q0[1], run.dem.r, box, rec.area,
+                              links=(b.i, b.j))
+    return bool(pen.through_going.any()), pen.cut
 
 
 def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_limit=1.2e-3,
-            records=240, frames=12, seed=1, out=None, progress=True, material=UCS_MATERIAL,
-            local_damping=0.7, platen_friction=0.3, safety=0.8, skin=None, platen_model="fe-dynamic") -> dict:
+            records=600, frames=12, seed=1, out=None, progress=True, material=UCS_MATERIAL,
+            local_damping=0.7, platen_friction=0.3, safety=0.8, skin=None, platen_model="fe-dynamic",
+            top="free") -> dict:
     """Load through the peak into softening: to strain_limit, or below half the peak once
     P1 (a through-going crack cluster after the peak) has been seen."""
     t0 = time.perf_counter()
@@ -118,14 +127,14 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_
     alpha = energy_alpha(pack, material)
     run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=alpha,
                 local_damping=local_damping, platen_friction=platen_friction, safety=safety, skin=skin,
-                platen_model=platen_model)
+                platen_model=platen_model, top=top)
     probe = Probe(run)
     box = ((pack.x - pack.r).min(), (pack.y - pack.r).min(), (pack.x + pack.r).max(), (pack.y + pack.r).max())
     total_steps = int(strain_limit / strain_rate / run.dt) + run.ramp_steps
     every = max(1, total_steps // checks.positive_int("records", records))
     series = VtkSeries(Path(out) / "vtk") if out else None
     frame_every = max(1, records // max(frames, 1))
-    rows, p1, peak = [], None, (0.0, 0.0)
+    rows, p1, strict, peak = [], None, None, (0.0, 0.0)
     bar = tqdm(total=total_steps, desc=f"ucs {pack.n} discs", unit="step", file=sys.stderr,
                disable=not progress, mininterval=2.0)
     k = 0
@@ -142,17 +151,22 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_
         rows.append(row)
         if row["stress"] > peak[0]:
             peak = (row["stress"], row["strain"])
-        elif p1 is None and row["stress"] < peak[0] and through_going(run, box):
-            p1 = {"row": row, "state": indices.fracture_state_of(run.dem, box=box),
-                  "q": run.dem.q.copy(), "breaks": rec}
+        elif row["stress"] < peak[0] and (p1 is None or strict is None):
+            through, cut = crack_state(run, box)
+            if p1 is None and cut:
+                p1 = {"row": row, "state": indices.fracture_state_of(run.dem, box=box, reference=True),
+                      "q": run.dem.q.copy(), "breaks": rec}
+            if strict is None and through:
+                strict = {"row": row, "state": indices.fracture_state_of(run.dem, box=box, reference=True)}
         if series is not None and k % frame_every == 0:
             series.write(run)
         k += 1
         if p1 is not None and row["stress"] < 0.5 * peak[0]:
             break  # through the peak, past P1 and below half the peak
     bar.close()
-    res = summarize(run, rows, p1, peak, pack, alpha, box)
-    res.update(platens=platens, strain_rate=strain_rate, wall_time=time.perf_counter() - t0)
+    res = summarize(run, rows, p1, peak, pack, alpha, box, strict)
+    res.update(platens=platens, top=top, seed=seed, records=records, strain_rate=strain_rate,
+               wall_time=time.perf_counter() - t0)
     if out:
         write_outputs(Path(out), run, rows, p1, res, box)
     return res
@@ -163,7 +177,7 @@ def _linear_fit(x, y):
     return np.linalg.lstsq(A, y, rcond=None)[0][0]
 
 
-def summarize(run, rows, p1, peak, pack, alpha, box) -> dict:
+def summarize(run, rows, p1, peak, pack, alpha, box, strict=None) -> dict:
     s = np.array([r["stress"] for r in rows])
     e = np.array([r["strain"] for r in rows])
     lat = np.array([r["lateral_strain"] for r in rows])
@@ -181,20 +195,25 @@ def summarize(run, rows, p1, peak, pack, alpha, box) -> dict:
                                              "friction_dissipation", "fracture_dissipation", "residual")},
            "paper": PAPER}
     if p1 is None:
-        st = indices.fracture_state_of(run.dem, box=box)
-        res.update(report_strain=None, through_going=st["through_going"])
+        st = indices.fracture_state_of(run.dem, box=box, reference=True)
+        res.update(report_strain=None, through_going=st["through_going"], cut=st["cut"])
     else:
         st = p1["state"]
         res.update(report_strain=p1["row"]["strain"], report_stress=p1["row"]["stress"],
-                   through_going=st["through_going"])
+                   through_going=st["through_going"], cut=st["cut"])
     res.update(fracture_degree=st["fracture_degree"], fracture_degree_tensile=st["fracture_degree_tensile"],
                fracture_degree_shear=st["fracture_degree_shear"], penetration=st["penetration"],
                direction=st["direction"], crack_angle_deg=st["cluster_angle_deg"],
                all_breaks_angle_deg=st["crack_angle_deg"], band_angle_deg=st["band_angle_deg"],
-               cluster_band_angle_deg=st["cluster_band_angle_deg"],
+               cluster_band_angle_deg=st["cluster_band_angle_deg"], cut_band_angle_deg=st["cut_band_angle_deg"],
+               literal_direction=st["literal_direction"],
                fabric_angle_deg=st["fabric_angle_deg"],
                fabric_anisotropy=st["fabric_anisotropy"], n_breaks=st["n_breaks"],
                literal_gradient_vector=st["literal_gradient_vector"])
+    res["through_going_report"] = None if strict is None else {
+        "strain": strict["row"]["strain"], "stress": strict["row"]["stress"],
+        **{k: strict["state"][k] for k in ("fracture_degree", "through_going", "band_angle_deg",
+                                             "cluster_band_angle_deg", "cluster_angle_deg")}}
     ang = res["band_angle_deg"]  # the strongest straight band (an X's covariance axis lies between its bands)
     res["angle_to_mohr_coulomb_deg"] = None if ang is None else float(min(abs(ang - 60.0), abs(ang - 120.0)))
     return res
@@ -239,6 +258,9 @@ def add_parser(sub):
     p.add_argument("--local-damping", type=float, default=0.7, help="Cundall coefficient (default %(default)g)")
     p.add_argument("--platen-friction", type=float, default=0.3, help="steel platens: interface mu")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--top", choices=("free", "held"), default="free",
+                   help="without platens: the driven top discs free in x (default) or held in x (a rough end)")
+    p.add_argument("--records", type=int, default=600, help="records over the strain range (default %(default)d)")
     p.add_argument("--check-rate", action="store_true",
                    help="run again at half the strain rate and report the change of the peak stress")
     p.add_argument("--out", default="results/ucs")
@@ -248,7 +270,8 @@ def add_parser(sub):
 
 def run(args) -> dict:
     kw = dict(particles=args.particles, platens=args.platens, strain_limit=args.strain_limit, seed=args.seed,
-              local_damping=args.local_damping, platen_friction=args.platen_friction)
+              local_damping=args.local_damping, platen_friction=args.platen_friction, top=args.top,
+              records=args.records)
     res = run_ucs(strain_rate=args.strain_rate, out=args.out, **kw)
     if args.check_rate:
         half = run_ucs(strain_rate=0.5 * args.strain_rate, **kw)

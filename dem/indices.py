@@ -269,20 +269,51 @@ def crack_clusters(i, j, area=None, links=None) -> np.ndarray:
 
 
 class Penetration(NamedTuple):
-    penetration: np.ndarray   # extent / L per axis
-    through_going: np.ndarray  # bool per axis
+    penetration: np.ndarray   # extent / L per axis of the largest cluster
+    through_going: np.ndarray  # bool per axis: some cluster touches both faces normal to it
     breaks: int               # number of breaks in the largest cluster
     area: float               # broken area of the largest cluster
     members: np.ndarray       # bool per break: in the largest cluster
     clusters: int             # number of clusters
+    cut: bool = False         # some cluster cuts across the specimen (see penetration)
+    cutting: np.ndarray = np.zeros(0, bool)  # bool per break: in a through-going or cutting cluster
+
+
+def _cuts(labels, i, j, px, py, r, box, tol):
+    """Per cluster: through-going flags (clusters, 2), and whether it cuts across: it is
+    through-going or joins two adjacent faces at discs at least the short side less 2 tol
+    apart."""
+    n = int(labels.max()) + 1
+    x0, y0, x1, y1 = box
+    short = min(x1 - x0, y1 - y0) - 2.0 * tol
+    lab, p = np.unique(np.stack((np.concatenate((labels, labels)), np.concatenate((i, j)))), axis=1)
+    at = np.stack((px[p] - r[p] <= x0 + tol, py[p] - r[p] <= y0 + tol,
+                   px[p] + r[p] >= x1 - tol, py[p] + r[p] >= y1 - tol))  # left, bottom, right, top
+    hit = np.zeros((4, n), bool)
+    for f in range(4):
+        hit[f, lab[at[f]]] = True
+    through = np.stack((hit[0] & hit[2], hit[1] & hit[3]), axis=1)
+    cuts = through.any(1)
+    for c in np.flatnonzero((hit.sum(0) >= 2) & ~cuts):  # two adjacent faces
+        sel = lab == c
+        pts = [np.stack((px[p[sel & at[f]]], py[p[sel & at[f]]]), 1) for f in range(4) if hit[f, c]]
+        for a in range(len(pts)):
+            for b in range(a + 1, len(pts)):
+                gap = pts[a][:, None, :] - pts[b][None, :, :]
+                cuts[c] |= np.sqrt((gap ** 2).sum(-1)).min() >= short
+    return through, cuts
 
 
 def penetration(i, j, px, py, r, box, area=None, *, tol=None, links=None) -> Penetration:
     """Penetration DD_i of the largest crack cluster (the project's reading of Eq. 15).
 
     DD_i = (max − min over the cluster's particles of p_i ± r) / L_i, 1 for a crack that
-    runs face to face. Through-going along i: the cluster's discs come within `tol`
-    (default: one mean particle diameter) of both faces normal to i.
+    runs face to face. A cluster touches a face where one of its discs comes within `tol`
+    (default: one mean particle diameter) of it. Through-going along i: some cluster (not
+    only the largest) touches both faces normal to i. `cut`: some cluster is through-going
+    or joins two adjacent faces at discs at least the short side min(L_x, L_y) less 2 tol
+    apart: the classic single shear fracture of a compression test, which runs from an end
+    face out through a lateral face and cuts the specimen in two, but not a chip off a corner.
     """
     pxa = _array("px", px)
     pya, ra = _array("py", py, len(pxa), "px"), _areas("r", r, len(pxa), "px")
@@ -292,16 +323,16 @@ def penetration(i, j, px, py, r, box, area=None, *, tol=None, links=None) -> Pen
     tol = 2.0 * float(ra.mean()) if tol is None else checks.non_negative("tol", tol)
     w = np.ones(len(ii)) if area is None else _areas("area", area, len(ii), "i")
     if len(ii) == 0:
-        return Penetration(np.zeros(2), np.zeros(2, bool), 0, 0.0, np.zeros(0, bool), 0)
+        return Penetration(np.zeros(2), np.zeros(2, bool), 0, 0.0, np.zeros(0, bool), 0, False, np.zeros(0, bool))
     labels = crack_clusters(ii, jj, w, links)
     members = labels == 0
     p = np.unique(np.concatenate((ii[members], jj[members])))
     lo = np.array([np.min(pxa[p] - ra[p]), np.min(pya[p] - ra[p])])
     hi = np.array([np.max(pxa[p] + ra[p]), np.max(pya[p] + ra[p])])
     L = np.array([b[2] - b[0], b[3] - b[1]])
-    through = (lo <= np.array(b[:2]) + tol) & (hi >= np.array(b[2:]) - tol)
-    return Penetration((hi - lo) / L, through, int(members.sum()), float(w[members].sum()),
-                       members, int(labels.max()) + 1)
+    through, cuts = _cuts(labels, ii, jj, pxa, pya, ra, b, tol)
+    return Penetration((hi - lo) / L, through.any(0), int(members.sum()), float(w[members].sum()),
+                       members, int(labels.max()) + 1, bool(cuts.any()), cuts[labels])
 
 
 # ----- direction and fabric ----------------------------------------------------------------------
@@ -453,6 +484,7 @@ def fracture_state(*, bond_area, x, y, area, mode, i, j, px, py, r, box=None,
         "fracture_degree_shear": float(s),
         "penetration": [float(v) for v in pen.penetration],
         "through_going": [bool(v) for v in pen.through_going],
+        "cut": pen.cut,
         "n_breaks": n,
         "n_clusters": pen.clusters,
         "largest_cluster_breaks": pen.breaks,
@@ -466,6 +498,8 @@ def fracture_state(*, bond_area, x, y, area, mode, i, j, px, py, r, box=None,
         "band_angle_deg": _num(band_angle(xs, ys, a, 4.0 * float(ra.mean()))) if n else None,
         "cluster_band_angle_deg": _num(band_angle(xs[pen.members], ys[pen.members], a[pen.members],
                                                   4.0 * float(ra.mean()))) if n else None,
+        "cut_band_angle_deg": _num(band_angle(xs[pen.cutting], ys[pen.cutting], a[pen.cutting],
+                                              4.0 * float(ra.mean()))) if pen.cut else None,
         "fabric_direction": [_num(v) for v in fab.direction],
         "fabric_angle_deg": _num(fab.angle_deg),
         "fabric_anisotropy": _num(fab.anisotropy),
@@ -477,10 +511,13 @@ def fracture_state(*, bond_area, x, y, area, mode, i, j, px, py, r, box=None,
     }
 
 
-def fracture_state_of(sim, box=None, **kwargs) -> dict:
-    """`fracture_state` of a Simulation: its bonds, its break record, current positions."""
+def fracture_state_of(sim, box=None, *, reference=False, **kwargs) -> dict:
+    """`fracture_state` of a Simulation: its bonds, its break record, current positions
+    (reference=True: the positions of the elastic state, sim.q0, so that the extent of a
+    crack cluster is that of the material it runs through, not of fragments pushed out)."""
     rec = sim.breaks()
+    q = sim.q0 if reference else sim.q
     return fracture_state(bond_area=sim.bonds.area, x=rec.x, y=rec.y, area=rec.area,
                           mode=rec.mode, i=sim.bonds.i[rec.bond], j=sim.bonds.j[rec.bond],
-                          px=sim.q[0], py=sim.q[1], r=sim.r, box=box,
+                          px=q[0], py=q[1], r=sim.r, box=box,
                           links=(sim.bonds.i, sim.bonds.j), **kwargs)

@@ -310,3 +310,81 @@ def test_band_angle_finds_a_straight_band_and_the_stronger_of_an_x():
     (x1, y1), (x2, y2) = band(60.0, 300), band(120.0, 150)
     x, y = np.concatenate([x1, x2]), np.concatenate([y1, y2])
     assert band_angle(x, y, np.ones(450), 1e-3) == pytest.approx(60.0, abs=1.0)
+
+
+# ----- cracks that cut the specimen ----------------------------------------------------------------
+def _crack_through(p, q, box=BOX):
+    """A zigzag crack on the line through points p and q, cut to the discs inside `box`."""
+    ang = math.degrees(math.atan2(q[1] - p[1], q[0] - p[0]))
+    return zigzag_crack(ang, 0.3, centre=(0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])), box=box)
+
+
+def test_end_to_side_shear_fracture_cuts_but_a_corner_chip_does_not():
+    # a single shear fracture from the bottom face (x = 3 cm) out through the left face
+    # (y = 5.2 cm), at 120 deg: not through-going (no two opposite faces), but it cuts
+    shear = state_of(_crack_through((0.03, 0.0), (0.0, 0.052)))
+    assert shear["through_going"] == [False, False]
+    assert shear["cut"] is True and shear["cut_band_angle_deg"] == pytest.approx(120.0, abs=1.0)
+    # the same orientation 2 cm from the corner: a chip joining two faces, too short to cut
+    chip = state_of(_crack_through((0.01, 0.0), (0.0, 0.0173)))
+    assert chip["through_going"] == [False, False] and chip["cut"] is False
+    assert chip["cut_band_angle_deg"] is None
+    # through-going cracks cut; a crack that touches no face does not
+    assert state_of(zigzag_crack(90.0, 0.2, box=BOX))["cut"] is True
+    assert state_of(zigzag_crack(60.0, 0.03))["cut"] is False
+
+
+def test_through_going_counts_any_cluster_not_only_the_largest():
+    long = zigzag_crack(90.0, 0.08, centre=(0.035, 0.05))          # the largest, inside
+    span = _crack_through((0.0, 0.005), (0.05, 0.005))             # shorter, left to right face
+    off = len(long.px)
+    c = SimpleNamespace(**{k: np.concatenate((getattr(long, k), getattr(span, k)))
+                           for k in ("px", "py", "r", "x", "y", "area", "mode")},
+                        i=np.concatenate((long.i, span.i + off)), j=np.concatenate((long.j, span.j + off)))
+    s = state_of(c)
+    assert s["n_clusters"] == 2 and s["largest_cluster_breaks"] == len(long.i)
+    assert s["through_going"] == [True, False] and s["cut"] is True
+    assert s["penetration"][1] == pytest.approx(0.8, abs=0.02)  # the largest cluster's extent / L_y
+    assert angle_diff(s["cut_band_angle_deg"], 0.0) <= 1.0  # only the cutting cluster
+
+
+def test_fracture_state_of_reference_positions():
+    """reference=True measures cluster extents on the elastic state's positions (q0)."""
+    c = zigzag_crack(90.0, 0.2, box=BOX)
+    n = len(c.i)
+    bonds = Bonds(i=c.i, j=c.j, L0=np.full(n, D), ratio_i=np.full(n, 0.5), area=c.area, length=np.full(n, D))
+    rec = SimpleNamespace(bond=np.arange(n), step=np.arange(n), mode=c.mode, x=c.x, y=c.y, area=c.area)
+    q0 = np.stack((c.px, c.py, 0 * c.px))
+    q = q0.copy()
+    q[1] = 0.05 + 0.5 * (q[1] - 0.05)  # the discs moved: the crack now spans half the height
+    sim = SimpleNamespace(bonds=bonds, breaks=lambda: rec, q=q, q0=q0, r=c.r)
+    assert indices.fracture_state_of(sim, box=BOX)["through_going"] == [False, False]
+    assert indices.fracture_state_of(sim, box=BOX, reference=True)["through_going"] == [False, True]
+
+
+def test_corner_chip_with_a_tail_does_not_cut():
+    """A chip across the top-right corner joined to a long crack running down into the
+    specimen: it touches two faces and spans 5 cm, but the faces are joined 1.4 cm apart."""
+    chip = _crack_through((0.04, 0.1), (0.05, 0.09))
+    tail = zigzag_crack(90.0, 0.05, centre=(0.045, 0.07))
+    off = len(chip.px)
+    c = SimpleNamespace(**{k: np.concatenate((getattr(chip, k), getattr(tail, k)))
+                           for k in ("px", "py", "r", "x", "y", "area", "mode")},
+                        i=np.concatenate((chip.i, tail.i + off)), j=np.concatenate((chip.j, tail.j + off)))
+    a = int(np.argmin(np.hypot(chip.px - 0.045, chip.py - 0.095)))
+    b = off + int(np.argmax(tail.py))
+    s = state_of(c, links=([a], [b]))
+    assert s["n_clusters"] == 1 and s["penetration"][1] > 0.5
+    assert s["through_going"] == [False, False] and s["cut"] is False
+
+
+@pytest.mark.parametrize("angle", [0.0, 30.0, 90.0, 120.0])
+def test_literal_direction_of_a_centred_field_is_the_box_diagonal(angle):
+    """Literal Eq. 16 of any crack field centred in the 5 x 10 cm box is (L_y, L_x)/|L|;
+    with its components read the other way round, (L_x, L_y)/|L| = (0.447, 0.894) at
+    atan(2) = 63.43 deg, whatever the crack angle: the paper's direction vector
+    (0.44, 0.90), 64 deg, within its rounding (docs/results.md, UCS section)."""
+    c = zigzag_crack(angle, 0.03)
+    u = indices.literal_direction(indices.literal_gradient_vector(c.x, c.y, c.area, BOX))
+    assert math.degrees(math.atan2(u[0], u[1])) == pytest.approx(math.degrees(math.atan(2.0)), abs=0.2)
+    np.testing.assert_allclose(u[::-1], [0.447, 0.894], atol=2e-3)
