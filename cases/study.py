@@ -99,10 +99,12 @@ def report(results: dict, fidelity: str, wall: float) -> str:
                   _row("D tensile / shear", f"{u['fracture_degree_tensile']:.3g} / {u['fracture_degree_shear']:.3g}",
                        None),
                   _row("through-going (x, y)", u["through_going"], "yes"),
+                  _row("a crack cuts the specimen (P1 criterion)", "yes" if u.get("cut") else "no", "yes"),
                   _row("penetration (x, y)", [round(v, 3) for v in u["penetration"]], [1.53, 1.69]),
                   _row("band angle, strongest band (deg)", u.get("band_angle_deg"), 64.0),
                   _row("crack angle, covariance of the largest cluster (deg)", u["crack_angle_deg"], 64.0),
                   _row("Mohr–Coulomb band angle 45° + φ/2 (deg)", "60 or 120", "60"),
+                  _row("band angle to Mohr–Coulomb (deg)", u.get("angle_to_mohr_coulomb_deg"), 4.0),
                   _row("energy ledger residual", u["energy_residual"], None), "",
                   "![stress-strain](ucs/stress_strain.png) ![fracture map](ucs/fracture_map.png) "
                   "![rose](ucs/rose.png)", ""]

@@ -4,12 +4,16 @@
 Specimen 5 cm x 10 cm, 13 097 discs, radii uniform in [0.228, 0.422] mm, rho 2500,
 E 30 GPa, nu 0.22, sigma_t = c = 3 MPa, phi = 30 deg. Loading: bottom particles held
 in y (one pinned in x) and the top particles driven down at a ramped velocity (the
-paper), or FE steel platens with a frictional interface (--platens steel).
+paper), free in x (--top free, both ends frictionless) or held in x (--top held, a rough
+top end), or FE steel platens with a frictional interface (--platens steel).
 Stiffness: the strain-energy equivalence of paper Eq. 2-4 applied to this specimen
 itself: one static solve at 1 MPa between rigid frictionless platens gives
 alpha = U_dem/U_fem against the plane-strain closed form, and every spring is scaled
 by alpha (not the fitted alpha(N) law).
-Report point P1: the first post-peak record with a through-going crack cluster.
+Report point P1: the first post-peak record at which a crack cluster cuts the specimen:
+it joins two opposite faces (through-going) or an end face and a lateral face at discs at
+least the specimen width apart (the single shear fracture of a compression test; see
+dem.indices.penetration and docs/results.md).
 """
 from __future__ import annotations
 
@@ -27,6 +31,7 @@ from coupling.output import VtkSeries, write_csv
 from coupling.platens import PlatenSpec
 from coupling.scene import Pressure, Scene, Velocity
 from dem import indices
+from dem.bonds import BROKEN_SHEAR
 from dem.material import Material
 from dem.packing import random_packing
 from fem.reference import analytic_energy
@@ -61,12 +66,15 @@ def build(pack, material, *, platens="none", strain_rate=0.1, ramp_fraction=0.05
     time to 1000 microstrain; Cundall local damping (PFC's default 0.7 for quasi-static
     tests; its dissipation is booked in the ledger)."""
     checks.choice("platens", platens, ("none", "steel"))
+    checks.choice("top", top, ("free", "held"))
+    if top != "free" and platens != "none":
+        raise checks.InputError(f"top={top!r} applies to the particle supports only, allowed with platens='none'; "
+                                "with steel platens the top end is set by platen_friction")
     H = (pack.y + pack.r).max() - (pack.y - pack.r).min()
     v = checks.positive("strain_rate", strain_rate) * H
     kw = dict(calibration=alpha, local_damping=local_damping, safety=safety, contacts=True, skin=skin)
     probe = Scene(pack, material, platens=None, loading=Velocity(-v), **kw).build()
     ramp = int(ramp_fraction * 1e-3 / strain_rate / probe.dt)
-    checks.choice("top", top, ("free", "held"))
     if platens == "none":
         run = Scene(pack, material, platens=None, loading=Velocity(-v, ramp), **kw).build()
         if top == "held":  # the driven discs also held in x: a rough (fully bonded) top end
@@ -121,7 +129,7 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_
             local_damping=0.7, platen_friction=0.3, safety=0.8, skin=None, platen_model="fe-dynamic",
             top="free") -> dict:
     """Load through the peak into softening: to strain_limit, or below half the peak once
-    P1 (a through-going crack cluster after the peak) has been seen."""
+    P1 (a crack cluster that cuts the specimen, after the peak) has been seen."""
     t0 = time.perf_counter()
     pack = ucs_pack(checks.positive_int("particles", particles, minimum=50), seed)
     alpha = energy_alpha(pack, material)
@@ -134,7 +142,7 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_
     every = max(1, total_steps // checks.positive_int("records", records))
     series = VtkSeries(Path(out) / "vtk") if out else None
     frame_every = max(1, records // max(frames, 1))
-    rows, p1, strict, peak = [], None, None, (0.0, 0.0)
+    rows, p1, strict, peak = [], None, None, (0.0, 0.0, 0.0)
     bar = tqdm(total=total_steps, desc=f"ucs {pack.n} discs", unit="step", file=sys.stderr,
                disable=not progress, mininterval=2.0)
     k = 0
@@ -150,7 +158,7 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_
                "fracture_degree_shear": deg.shear, **e}
         rows.append(row)
         if row["stress"] > peak[0]:
-            peak = (row["stress"], row["strain"])
+            peak = (row["stress"], row["strain"], row["fracture_degree"])
         elif row["stress"] < peak[0] and (p1 is None or strict is None):
             through, cut = crack_state(run, box)
             if p1 is None and cut:
@@ -186,7 +194,7 @@ def summarize(run, rows, p1, peak, pack, alpha, box, strict=None) -> dict:
     nu = _linear_fit(e[lin], lat[lin]) if lin.sum() >= 2 else float("nan")  # expansion over shortening
     final = rows[-1]
     res = {"particles": int(pack.n), "bonds": int(run.dem.bonds.n), "alpha": float(alpha),
-           "peak_stress": float(peak[0]), "strain_at_peak": float(peak[1]),
+           "peak_stress": float(peak[0]), "strain_at_peak": float(peak[1]), "fracture_degree_at_peak": float(peak[2]),
            "youngs_modulus": float(E), "poisson_ratio": float(nu), "steps": int(run.dem.step_count),
            "dt": run.dt, "final_strain": final["strain"],
            "energy_residual": float(abs(final["residual"]) / max(abs(final["boundary_work"]), 1e-300)),
@@ -278,6 +286,8 @@ def run(args) -> dict:
         res["rate_check"] = {"strain_rate": 0.5 * args.strain_rate, "peak_stress": half["peak_stress"],
                              "strain_at_peak": half["strain_at_peak"],
                              "peak_change": half["peak_stress"] / res["peak_stress"] - 1.0,
+                             **{k: half[k] for k in ("report_strain", "fracture_degree", "band_angle_deg",
+                                                     "angle_to_mohr_coulomb_deg")},
                              "wall_time": half["wall_time"]}
         write_json(Path(args.out) / "ucs.json", res)
     if not args.json:
@@ -285,3 +295,62 @@ def run(args) -> dict:
                   "fracture_degree", "crack_angle_deg", "through_going", "energy_residual", "wall_time"):
             print(f"{k:24s} {res[k]}")
     return res
+
+
+def analyse(out, seed=1, particles=UCS_PARTICLES, widths=(1, 2, 4, 8, 16)) -> dict:
+    """Sensitivity of the P1 report to how it is measured, from the files of a run with
+    --out (ucs_series.csv, breaks_all.csv; the same seed and particles): P1 at break
+    resolution (the first break after the peak record at which a crack cuts, found by
+    bisection) against P1 at records; at P1 the band angle for Hough strips of `widths`
+    mean diameters, of all breaks, of the cutting clusters and of shear breaks alone, and
+    the covariance axis of the largest cluster. Cluster extents on the elastic state."""
+    import csv
+
+    from dem.bonds import install_bonds
+
+    out = Path(out)
+    pack = ucs_pack(particles, seed)
+    bonds = install_bonds(pack.x, pack.y, pack.r, pack.default_gap, UCS_MATERIAL.thickness)
+    box = ((pack.x - pack.r).min(), (pack.y - pack.r).min(), (pack.x + pack.r).max(), (pack.y + pack.r).max())
+    with open(out / "breaks_all.csv") as f:
+        rows = list(csv.DictReader(f))
+    br = {k: np.array([float(r[k]) for r in rows]) for k in ("bond", "step", "mode", "x", "y", "area")}
+    with open(out / "ucs_series.csv") as f:
+        ser = list(csv.DictReader(f))
+    step, stress, strain = (np.array([float(r[k]) for r in ser]) for k in ("step", "stress", "strain"))
+    bi, d = br["bond"].astype(np.int64), 2.0 * float(pack.r.mean())
+
+    def state(s):
+        m = br["step"] <= s
+        return m, indices.penetration(bonds.i[bi[m]], bonds.j[bi[m]], pack.x, pack.y, pack.r, box, br["area"][m],
+                                      links=(bonds.i, bonds.j))
+
+    def report(s):
+        m, pen = state(s)
+        x, y, a, mode = br["x"][m], br["y"][m], br["area"][m], br["mode"][m]
+        c, sh = pen.cutting, mode == BROKEN_SHEAR
+        return {"step": int(s), "strain": float(np.interp(s, step, strain)), "stress": float(np.interp(s, step, stress)),
+                "fracture_degree": float(a.sum() / bonds.area.sum()),
+                "band_angle_deg": {f"{w:g}d": indices.band_angle(x, y, a, w * d) for w in widths},
+                "cut_band_angle_deg": {f"{w:g}d": indices.band_angle(x[c], y[c], a[c], w * d) for w in widths},
+                "shear_band_angle_deg": indices.band_angle(x[sh], y[sh], a[sh], 2 * d) if sh.any() else None,
+                "cluster_covariance_deg": indices.crack_direction(x[pen.members], y[pen.members],
+                                                                  a[pen.members]).angle_deg}
+
+    k = int(np.argmax(stress))
+    after = [i for i in range(k + 1, len(ser)) if stress[i] < stress[k] and state(step[i])[1].cut]
+    if not after:
+        return {"p1_record": None}
+    kp = after[0]
+    cand = np.unique(br["step"][(br["step"] > step[kp - 1]) & (br["step"] <= step[kp])])
+    lo, hi = 0, len(cand) - 1
+    while lo < hi:  # the first break step at which a crack cuts
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if state(cand[mid])[1].cut else (mid + 1, hi)
+    return {"p1_record": report(step[kp]), "p1_break": report(cand[lo])}
+
+
+if __name__ == "__main__":  # python -m cases.ucs RESULTS_DIR [SEED]
+    import json
+
+    print(json.dumps(analyse(sys.argv[1], int(sys.argv[2]) if len(sys.argv) > 2 else 1), indent=1))
