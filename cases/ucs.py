@@ -4,12 +4,16 @@
 Specimen 5 cm x 10 cm, 13 097 discs, radii uniform in [0.228, 0.422] mm, rho 2500,
 E 30 GPa, nu 0.22, sigma_t = c = 3 MPa, phi = 30 deg. Loading: bottom particles held
 in y (one pinned in x) and the top particles driven down at a ramped velocity (the
-paper), or FE steel platens with a frictional interface (--platens steel).
+paper), free in x (--top free, both ends frictionless) or held in x (--top held, a rough
+top end), or FE steel platens with a frictional interface (--platens steel).
 Stiffness: the strain-energy equivalence of paper Eq. 2-4 applied to this specimen
 itself: one static solve at 1 MPa between rigid frictionless platens gives
 alpha = U_dem/U_fem against the plane-strain closed form, and every spring is scaled
 by alpha (not the fitted alpha(N) law).
-Report point P1: the first post-peak record with a through-going crack cluster.
+Report point P1: the first post-peak record at which a crack cluster cuts the specimen:
+it joins two opposite faces (through-going) or an end face and a lateral face at discs at
+least the specimen width apart (the single shear fracture of a compression test; see
+dem.indices.penetration and docs/results.md).
 """
 from __future__ import annotations
 
@@ -27,6 +31,7 @@ from coupling.output import VtkSeries, write_csv
 from coupling.platens import PlatenSpec
 from coupling.scene import Pressure, Scene, Velocity
 from dem import indices
+from dem.bonds import BROKEN_SHEAR
 from dem.material import Material
 from dem.packing import random_packing
 from fem.reference import analytic_energy
@@ -56,18 +61,25 @@ def energy_alpha(pack, material: Material) -> float:
 
 
 def build(pack, material, *, platens="none", strain_rate=0.1, ramp_fraction=0.05, alpha=1.0,
-          platen_friction=0.3, local_damping=0.7, safety=0.8, skin=None, platen_model="fe-dynamic"):
+          platen_friction=0.3, local_damping=0.7, safety=0.8, skin=None, platen_model="fe-dynamic", top="free"):
     """The loaded scene: top velocity v = strain_rate * H, ramped over ramp_fraction of the
     time to 1000 microstrain; Cundall local damping (PFC's default 0.7 for quasi-static
     tests; its dissipation is booked in the ledger)."""
     checks.choice("platens", platens, ("none", "steel"))
+    checks.choice("top", top, ("free", "held"))
+    if top != "free" and platens != "none":
+        raise checks.InputError(f"top={top!r} applies to the particle supports only, allowed with platens='none'; "
+                                "with steel platens the top end is set by platen_friction")
     H = (pack.y + pack.r).max() - (pack.y - pack.r).min()
     v = checks.positive("strain_rate", strain_rate) * H
     kw = dict(calibration=alpha, local_damping=local_damping, safety=safety, contacts=True, skin=skin)
     probe = Scene(pack, material, platens=None, loading=Velocity(-v), **kw).build()
     ramp = int(ramp_fraction * 1e-3 / strain_rate / probe.dt)
     if platens == "none":
-        return Scene(pack, material, platens=None, loading=Velocity(-v, ramp), **kw).build()
+        run = Scene(pack, material, platens=None, loading=Velocity(-v, ramp), **kw).build()
+        if top == "held":  # the driven discs also held in x: a rough (fully bonded) top end
+            run.dem.fix(run.top_particles, dofs=("x",))
+        return run
     return Scene(pack, material, platens=PlatenSpec(model=platen_model), interface="frictional",
                  interface_friction=platen_friction, loading=Velocity(-v, ramp), **kw).build()
 
@@ -98,34 +110,39 @@ class Probe:
         return self.run.reaction_bottom() / (self.W * self.run.scene.material.thickness)
 
 
-def through_going(run, box) -> bool:
+def crack_state(run, box) -> tuple[bool, bool]:
+    """(through-going along some axis, cut) for the breaks so far (dem.indices.penetration):
+    cluster extents from the positions of the elastic state, so that fragments pushed out
+    of the box late in the softening do not make a crack look longer than the material it
+    crossed."""
     rec = run.dem.breaks()
     if rec.bond.size == 0:
-        return False
-    b = run.dem.bonds
-    pen = indices.penetration(b.i[rec.bond], b.j[rec.bond], run.dem.q[0], run.dem.q[1], run.dem.r, box,
-                              rec.area, links=(b.i, b.j))
-    return bool(pen.through_going.any())
+        return False, False
+    b, q0 = run.dem.bonds, run.dem.q0
+    pen = indices.penetration(b.i[rec.bond], b.j[rec.bond], q0[0], q0[1], run.dem.r, box, rec.area,
+                              links=(b.i, b.j))
+    return bool(pen.through_going.any()), pen.cut
 
 
 def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_limit=1.2e-3,
-            records=240, frames=12, seed=1, out=None, progress=True, material=UCS_MATERIAL,
-            local_damping=0.7, platen_friction=0.3, safety=0.8, skin=None, platen_model="fe-dynamic") -> dict:
+            records=600, frames=12, seed=1, out=None, progress=True, material=UCS_MATERIAL,
+            local_damping=0.7, platen_friction=0.3, safety=0.8, skin=None, platen_model="fe-dynamic",
+            top="free") -> dict:
     """Load through the peak into softening: to strain_limit, or below half the peak once
-    P1 (a through-going crack cluster after the peak) has been seen."""
+    P1 (a crack cluster that cuts the specimen, after the peak) has been seen."""
     t0 = time.perf_counter()
     pack = ucs_pack(checks.positive_int("particles", particles, minimum=50), seed)
     alpha = energy_alpha(pack, material)
     run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=alpha,
                 local_damping=local_damping, platen_friction=platen_friction, safety=safety, skin=skin,
-                platen_model=platen_model)
+                platen_model=platen_model, top=top)
     probe = Probe(run)
     box = ((pack.x - pack.r).min(), (pack.y - pack.r).min(), (pack.x + pack.r).max(), (pack.y + pack.r).max())
     total_steps = int(strain_limit / strain_rate / run.dt) + run.ramp_steps
     every = max(1, total_steps // checks.positive_int("records", records))
     series = VtkSeries(Path(out) / "vtk") if out else None
     frame_every = max(1, records // max(frames, 1))
-    rows, p1, peak = [], None, (0.0, 0.0)
+    rows, p1, strict, peak = [], None, None, (0.0, 0.0, 0.0)
     bar = tqdm(total=total_steps, desc=f"ucs {pack.n} discs", unit="step", file=sys.stderr,
                disable=not progress, mininterval=2.0)
     k = 0
@@ -141,18 +158,23 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_
                "fracture_degree_shear": deg.shear, **e}
         rows.append(row)
         if row["stress"] > peak[0]:
-            peak = (row["stress"], row["strain"])
-        elif p1 is None and row["stress"] < peak[0] and through_going(run, box):
-            p1 = {"row": row, "state": indices.fracture_state_of(run.dem, box=box),
-                  "q": run.dem.q.copy(), "breaks": rec}
+            peak = (row["stress"], row["strain"], row["fracture_degree"])
+        elif row["stress"] < peak[0] and (p1 is None or strict is None):
+            through, cut = crack_state(run, box)
+            if p1 is None and cut:
+                p1 = {"row": row, "state": indices.fracture_state_of(run.dem, box=box, reference=True),
+                      "q": run.dem.q.copy(), "breaks": rec}
+            if strict is None and through:
+                strict = {"row": row, "state": indices.fracture_state_of(run.dem, box=box, reference=True)}
         if series is not None and k % frame_every == 0:
             series.write(run)
         k += 1
         if p1 is not None and row["stress"] < 0.5 * peak[0]:
             break  # through the peak, past P1 and below half the peak
     bar.close()
-    res = summarize(run, rows, p1, peak, pack, alpha, box)
-    res.update(platens=platens, strain_rate=strain_rate, wall_time=time.perf_counter() - t0)
+    res = summarize(run, rows, p1, peak, pack, alpha, box, strict)
+    res.update(platens=platens, top=top, seed=seed, records=records, strain_rate=strain_rate,
+               wall_time=time.perf_counter() - t0)
     if out:
         write_outputs(Path(out), run, rows, p1, res, box)
     return res
@@ -163,7 +185,7 @@ def _linear_fit(x, y):
     return np.linalg.lstsq(A, y, rcond=None)[0][0]
 
 
-def summarize(run, rows, p1, peak, pack, alpha, box) -> dict:
+def summarize(run, rows, p1, peak, pack, alpha, box, strict=None) -> dict:
     s = np.array([r["stress"] for r in rows])
     e = np.array([r["strain"] for r in rows])
     lat = np.array([r["lateral_strain"] for r in rows])
@@ -172,7 +194,7 @@ def summarize(run, rows, p1, peak, pack, alpha, box) -> dict:
     nu = _linear_fit(e[lin], lat[lin]) if lin.sum() >= 2 else float("nan")  # expansion over shortening
     final = rows[-1]
     res = {"particles": int(pack.n), "bonds": int(run.dem.bonds.n), "alpha": float(alpha),
-           "peak_stress": float(peak[0]), "strain_at_peak": float(peak[1]),
+           "peak_stress": float(peak[0]), "strain_at_peak": float(peak[1]), "fracture_degree_at_peak": float(peak[2]),
            "youngs_modulus": float(E), "poisson_ratio": float(nu), "steps": int(run.dem.step_count),
            "dt": run.dt, "final_strain": final["strain"],
            "energy_residual": float(abs(final["residual"]) / max(abs(final["boundary_work"]), 1e-300)),
@@ -181,20 +203,25 @@ def summarize(run, rows, p1, peak, pack, alpha, box) -> dict:
                                              "friction_dissipation", "fracture_dissipation", "residual")},
            "paper": PAPER}
     if p1 is None:
-        st = indices.fracture_state_of(run.dem, box=box)
-        res.update(report_strain=None, through_going=st["through_going"])
+        st = indices.fracture_state_of(run.dem, box=box, reference=True)
+        res.update(report_strain=None, through_going=st["through_going"], cut=st["cut"])
     else:
         st = p1["state"]
         res.update(report_strain=p1["row"]["strain"], report_stress=p1["row"]["stress"],
-                   through_going=st["through_going"])
+                   through_going=st["through_going"], cut=st["cut"])
     res.update(fracture_degree=st["fracture_degree"], fracture_degree_tensile=st["fracture_degree_tensile"],
                fracture_degree_shear=st["fracture_degree_shear"], penetration=st["penetration"],
                direction=st["direction"], crack_angle_deg=st["cluster_angle_deg"],
                all_breaks_angle_deg=st["crack_angle_deg"], band_angle_deg=st["band_angle_deg"],
-               cluster_band_angle_deg=st["cluster_band_angle_deg"],
+               cluster_band_angle_deg=st["cluster_band_angle_deg"], cut_band_angle_deg=st["cut_band_angle_deg"],
+               literal_direction=st["literal_direction"],
                fabric_angle_deg=st["fabric_angle_deg"],
                fabric_anisotropy=st["fabric_anisotropy"], n_breaks=st["n_breaks"],
                literal_gradient_vector=st["literal_gradient_vector"])
+    res["through_going_report"] = None if strict is None else {
+        "strain": strict["row"]["strain"], "stress": strict["row"]["stress"],
+        **{k: strict["state"][k] for k in ("fracture_degree", "through_going", "band_angle_deg",
+                                             "cluster_band_angle_deg", "cluster_angle_deg")}}
     ang = res["band_angle_deg"]  # the strongest straight band (an X's covariance axis lies between its bands)
     res["angle_to_mohr_coulomb_deg"] = None if ang is None else float(min(abs(ang - 60.0), abs(ang - 120.0)))
     return res
@@ -239,6 +266,9 @@ def add_parser(sub):
     p.add_argument("--local-damping", type=float, default=0.7, help="Cundall coefficient (default %(default)g)")
     p.add_argument("--platen-friction", type=float, default=0.3, help="steel platens: interface mu")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--top", choices=("free", "held"), default="free",
+                   help="without platens: the driven top discs free in x (default) or held in x (a rough end)")
+    p.add_argument("--records", type=int, default=600, help="records over the strain range (default %(default)d)")
     p.add_argument("--check-rate", action="store_true",
                    help="run again at half the strain rate and report the change of the peak stress")
     p.add_argument("--out", default="results/ucs")
@@ -248,13 +278,16 @@ def add_parser(sub):
 
 def run(args) -> dict:
     kw = dict(particles=args.particles, platens=args.platens, strain_limit=args.strain_limit, seed=args.seed,
-              local_damping=args.local_damping, platen_friction=args.platen_friction)
+              local_damping=args.local_damping, platen_friction=args.platen_friction, top=args.top,
+              records=args.records)
     res = run_ucs(strain_rate=args.strain_rate, out=args.out, **kw)
     if args.check_rate:
         half = run_ucs(strain_rate=0.5 * args.strain_rate, **kw)
         res["rate_check"] = {"strain_rate": 0.5 * args.strain_rate, "peak_stress": half["peak_stress"],
                              "strain_at_peak": half["strain_at_peak"],
                              "peak_change": half["peak_stress"] / res["peak_stress"] - 1.0,
+                             **{k: half[k] for k in ("report_strain", "fracture_degree", "band_angle_deg",
+                                                     "angle_to_mohr_coulomb_deg")},
                              "wall_time": half["wall_time"]}
         write_json(Path(args.out) / "ucs.json", res)
     if not args.json:
@@ -262,3 +295,62 @@ def run(args) -> dict:
                   "fracture_degree", "crack_angle_deg", "through_going", "energy_residual", "wall_time"):
             print(f"{k:24s} {res[k]}")
     return res
+
+
+def analyse(out, seed=1, particles=UCS_PARTICLES, widths=(1, 2, 4, 8, 16)) -> dict:
+    """Sensitivity of the P1 report to how it is measured, from the files of a run with
+    --out (ucs_series.csv, breaks_all.csv; the same seed and particles): P1 at break
+    resolution (the first break after the peak record at which a crack cuts, found by
+    bisection) against P1 at records; at P1 the band angle for Hough strips of `widths`
+    mean diameters, of all breaks, of the cutting clusters and of shear breaks alone, and
+    the covariance axis of the largest cluster. Cluster extents on the elastic state."""
+    import csv
+
+    from dem.bonds import install_bonds
+
+    out = Path(out)
+    pack = ucs_pack(particles, seed)
+    bonds = install_bonds(pack.x, pack.y, pack.r, pack.default_gap, UCS_MATERIAL.thickness)
+    box = ((pack.x - pack.r).min(), (pack.y - pack.r).min(), (pack.x + pack.r).max(), (pack.y + pack.r).max())
+    with open(out / "breaks_all.csv") as f:
+        rows = list(csv.DictReader(f))
+    br = {k: np.array([float(r[k]) for r in rows]) for k in ("bond", "step", "mode", "x", "y", "area")}
+    with open(out / "ucs_series.csv") as f:
+        ser = list(csv.DictReader(f))
+    step, stress, strain = (np.array([float(r[k]) for r in ser]) for k in ("step", "stress", "strain"))
+    bi, d = br["bond"].astype(np.int64), 2.0 * float(pack.r.mean())
+
+    def state(s):
+        m = br["step"] <= s
+        return m, indices.penetration(bonds.i[bi[m]], bonds.j[bi[m]], pack.x, pack.y, pack.r, box, br["area"][m],
+                                      links=(bonds.i, bonds.j))
+
+    def report(s):
+        m, pen = state(s)
+        x, y, a, mode = br["x"][m], br["y"][m], br["area"][m], br["mode"][m]
+        c, sh = pen.cutting, mode == BROKEN_SHEAR
+        return {"step": int(s), "strain": float(np.interp(s, step, strain)), "stress": float(np.interp(s, step, stress)),
+                "fracture_degree": float(a.sum() / bonds.area.sum()),
+                "band_angle_deg": {f"{w:g}d": indices.band_angle(x, y, a, w * d) for w in widths},
+                "cut_band_angle_deg": {f"{w:g}d": indices.band_angle(x[c], y[c], a[c], w * d) for w in widths},
+                "shear_band_angle_deg": indices.band_angle(x[sh], y[sh], a[sh], 2 * d) if sh.any() else None,
+                "cluster_covariance_deg": indices.crack_direction(x[pen.members], y[pen.members],
+                                                                  a[pen.members]).angle_deg}
+
+    k = int(np.argmax(stress))
+    after = [i for i in range(k + 1, len(ser)) if stress[i] < stress[k] and state(step[i])[1].cut]
+    if not after:
+        return {"p1_record": None}
+    kp = after[0]
+    cand = np.unique(br["step"][(br["step"] > step[kp - 1]) & (br["step"] <= step[kp])])
+    lo, hi = 0, len(cand) - 1
+    while lo < hi:  # the first break step at which a crack cuts
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if state(cand[mid])[1].cut else (mid + 1, hi)
+    return {"p1_record": report(step[kp]), "p1_break": report(cand[lo])}
+
+
+if __name__ == "__main__":  # python -m cases.ucs RESULTS_DIR [SEED]
+    import json
+
+    print(json.dumps(analyse(sys.argv[1], int(sys.argv[2]) if len(sys.argv) > 2 else 1), indent=1))
