@@ -234,7 +234,8 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
     w = 0.0
     dd = 0.0
     unb = 0.0
-    nfree = 0
+    nfree = 0.0
+    damped = local_damping != 0.0 or viscous_damping != 0.0  # hoisted: undamped runs skip it
     for k in range(3):
         g = gx if k == 0 else (gy if k == 1 else 0.0)
         translation = 1.0 if k < 2 else 0.0
@@ -242,8 +243,10 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
             vm = v[k, p]
             mass = m[k, p]
             fk = f[k, p] + mass * g
-            fd = -viscous_damping * mass * vm - local_damping * abs(fk) * (
-                (vm > 0.0) * 1.0 - (vm < 0.0) * 1.0)
+            fd = 0.0
+            if damped:
+                fd = -viscous_damping * mass * vm - local_damping * abs(fk) * (
+                    (vm > 0.0) * 1.0 - (vm < 0.0) * 1.0)
             vp = vm + dt * (fk + fd) * free_minv[k, p]
             on = 1.0 if free_minv[k, p] != 0.0 else 0.0
             dx = dt * vp * on
@@ -251,7 +254,7 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
             dd -= fd * dx
             w += mass * g * dx
             unb += abs(fk) * on * translation
-            nfree += int(on * translation)
+            nfree += on * translation
             v[k, p] = vp
             q[k, p] += dx
     for e in range(bk.shape[0]):
