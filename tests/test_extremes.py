@@ -438,6 +438,24 @@ def test_top_platen_lifting_off_the_specimen(pack200, model):
     assert finite(run) and top_interface_open(run)
 
 
+def test_top_platen_lifted_beyond_the_skin_finds_the_specimen_again(pack200):
+    """Lifted 3 skins off the specimen and driven back, the platen presses it again: its
+    face discs stay interface candidates while it is away."""
+    run = Scene(pack200, ROCK, platens=PlatenSpec(model="rigid"), loading=Velocity(-0.02, ramp_steps=200)).build()
+    run.run(2000)
+    before = run.pl.total_face_force("top")[1]
+    top = run.pl.top_face_nodes
+    run.pl.vpres[1, top] = 0.5
+    run.run(3000)
+    assert run.pl.q[1, top].mean() - run.pl.q0[1, top].mean() > 3 * run.dem.skin
+    assert top_interface_open(run)
+    run.pl.vpres[1, top] = -0.5
+    run.run(6000)
+    assert finite(run) and not top_interface_open(run)
+    assert run.pl.total_face_force("top")[1] > 10 * before  # driven well past where it left
+    assert abs(run.energy()["residual_fraction"]) < BREAKING
+
+
 # ----- watchdog -------------------------------------------------------------------------------
 def test_watchdog_stops_a_run_with_dt_beyond_the_limit(pack200):
     sim = bonded_sim(pack200, contacts=False)
