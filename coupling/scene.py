@@ -417,6 +417,7 @@ class CoupledRun:
         strain = 0.5 * float(u @ (pl.K @ u))
         e0, f0 = self._interface_state()
         pl.q[:2] = pl.q0[:2] + u.reshape(-1, 2).T
+        self._shear_the_interface(du)
         e1, f1 = self._interface_state()
         # A massless platen jumping to equilibrium dissipates what its inertia would have
         # rung with: the work less the change of its strain energy and of the interface
@@ -429,18 +430,33 @@ class CoupledRun:
         # the interface energy the ledger shows (the last step's) owes the jump's change
         # until the next step recomputes it
         self.iout[itf.U_IFACE] += (e1 - e0) + given
-        pl.v[:2] = (du / (self.dt * nsteps)).reshape(-1, 2).T
         pl.ledger[P_STRAIN] = strain
+
+    def _shear_the_interface(self, du):
+        """The platen jump's tangential motion of the face under each contact, put into the
+        shear springs at once (us -= du_face . t): the frozen platen has no velocity."""
+        sim, pl, it = self.dem, self.pl, self.iface
+        a, b, s, nx, ny, _ = itf.contact_frames(sim.q, it["p"], it["face"], pl.face_start, pl.face_sign, pl.fX0,
+                                                pl.fowner, pl.q, pl.q0)
+        d = du.reshape(-1, 2).T
+        oa, ob = pl.fowner[a], pl.fowner[b]
+        ex = (1.0 - s) * d[0, oa] + s * d[0, ob]
+        ey = (1.0 - s) * d[1, oa] + s * d[1, ob]
+        shear = it["kind"] != itf.FRICTIONLESS
+        it["us"][shear] -= (ex * -ny + ey * nx)[shear]
 
     def _interface_state(self):
         """Energy of the interface springs [J] and their forces on the particles (3, N) at
-        the present positions, without taking a step."""
+        the present positions, without taking a step; shear springs over the Coulomb cap
+        (or of contacts that opened) are capped now, their loss booked as interface
+        friction."""
         sim, pl, it = self.dem, self.pl, self.iface
         out = self.iout.copy()
         f = np.zeros_like(sim.f)
         itf.interface_forces(sim.q, sim.v, f, sim.r, pl.q, pl.q0, pl.v, np.zeros_like(pl.f),
                              pl.face_start, pl.face_sign, pl.fX0, pl.fowner, it["p"], it["face"], it["g0"],
-                             it["us"].copy(), it["kn"], it["ks"], it["kind"], self.mu_i, 0.0, out)
+                             it["us"], it["kn"], it["ks"], it["kind"], self.mu_i, 0.0, out)
+        self.iout[itf.D_IFACE] = out[itf.D_IFACE]
         return float(out[itf.U_IFACE]), f
 
     def run(self, steps=None, *, until=None, record_every=0, callback=None, progress=None):

@@ -551,12 +551,14 @@ def test_coupled_watchdog_names_the_time_step_in_use(pack200):
 
 
 # ----- quasi-static FE platens: the ledger -------------------------------------------------
-@pytest.mark.parametrize("ramp, bound", [(1000, LINEAR), (1, BREAKING)])
-def test_fe_static_platens_close_the_ledger(pack200, ramp, bound):
+@pytest.mark.parametrize("ramp, bound, interface", [(1000, LINEAR, "frictionless"), (1, BREAKING, "frictionless"),
+                                                   (1000, LINEAR, "frictional"), (1000, LINEAR, "bonded")])
+def test_fe_static_platens_close_the_ledger(pack200, ramp, bound, interface):
     """Massless platens jump to equilibrium after every step: the jumps' dissipation is
-    booked (platen damping) and the ledger closes, ramped (measured 1e-5) or sudden
+    booked (platen damping), their tangential motion goes into the interface's shear
+    springs at once, and the ledger closes, ramped (measured 1e-5 .. 3e-5) or sudden
     (1.5e-3: half the first jump's work is dissipated, as for any dead load)."""
-    run = calibration_scene(pack200, platens=PlatenSpec(model="fe-static"),
+    run = calibration_scene(pack200, platens=PlatenSpec(model="fe-static"), interface=interface,
                             loading=Pressure(1e6, ramp_steps=ramp)).build()
     rec = run.run(3000, record_every=500)
     assert finite(run)
