@@ -27,13 +27,13 @@ FIDELITY = {
     "balanced": {
         "reference": ["--elements", "91612"],
         "calibrate": [],
-        "ucs": ["--particles", "13097", "--strain-rate", "0.1"],
+        "ucs": ["--particles", "13097", "--strain-rate", "0.025"],
         "gf": ["--synthetic-gf", "60", "--copies", "32"],  # about 1 min; the default 128 copies: 3.5 min
     },
     "accurate": {
         "reference": ["--elements", "183224"],
         "calibrate": ["--relax-check", "3"],
-        "ucs": ["--particles", "13097", "--strain-rate", "0.05", "--check-rate"],
+        "ucs": ["--particles", "13097", "--strain-rate", "0.0125", "--check-rate"],
         "gf": ["--synthetic-gf", "60", "--n-trials", "7"],
     },
 }

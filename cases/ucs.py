@@ -39,6 +39,11 @@ from fem.reference import analytic_energy
 UCS_PARTICLES = 13097
 UCS_WIDTH, UCS_HEIGHT = 0.05, 0.10
 UCS_RMIN, UCS_RMAX = 0.228e-3, 0.422e-3
+# default axial strain rate [1/s]: at 0.1 /s halving the rate lowered the peak in every
+# one of five packings (mean -1.7 %), a rate effect; from 0.05 /s down the changes take
+# both signs (+0.7 %, -1 % mean) and the band lies within 10 deg of Mohr-Coulomb in 5 of 5
+# (docs/results.md, "Loading rate")
+STRAIN_RATE = 0.025
 UCS_MATERIAL = Material(E=30e9, nu=0.22, rho=2500.0, tensile_strength=3e6, cohesion=3e6, friction_angle=30.0)
 PAPER = {"fracture_degree": 0.042, "crack_angle_deg": 64.0, "penetration": [1.53, 1.69],
          "report_strain": 258e-6, "mohr_coulomb_angle_deg": 60.0}
@@ -60,7 +65,7 @@ def energy_alpha(pack, material: Material) -> float:
     return s["energy_dem"] / analytic_energy(1e6, pack.width, H, material.E, material.nu, material.thickness)
 
 
-def build(pack, material, *, platens="none", strain_rate=0.1, ramp_fraction=0.05, alpha=1.0,
+def build(pack, material, *, platens="none", strain_rate=STRAIN_RATE, ramp_fraction=0.05, alpha=1.0,
           platen_friction=0.3, local_damping=0.7, safety=0.8, skin=None, platen_model="fe-dynamic", top="free"):
     """The loaded scene: top velocity v = strain_rate * H, ramped over ramp_fraction of the
     time to 1000 microstrain; Cundall local damping (PFC's default 0.7 for quasi-static
@@ -124,7 +129,7 @@ def crack_state(run, box) -> tuple[bool, bool]:
     return bool(pen.through_going.any()), pen.cut
 
 
-def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=0.1, strain_limit=1.2e-3,
+def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE, strain_limit=1.2e-3,
             records=600, frames=12, seed=1, out=None, progress=True, material=UCS_MATERIAL,
             local_damping=0.7, platen_friction=0.3, safety=0.8, skin=None, platen_model="fe-dynamic",
             top="free") -> dict:
@@ -261,7 +266,7 @@ def add_parser(sub):
     p.add_argument("--platens", choices=("none", "steel"), default="none",
                    help="none: the paper's normal constraints; steel: FE platens with friction")
     p.add_argument("--particles", type=int, default=UCS_PARTICLES)
-    p.add_argument("--strain-rate", type=float, default=0.1, help="axial strain rate, 1/s (default %(default)g)")
+    p.add_argument("--strain-rate", type=float, default=STRAIN_RATE, help="axial strain rate, 1/s (default %(default)g)")
     p.add_argument("--strain-limit", type=float, default=1.2e-3, help="stop at this axial strain")
     p.add_argument("--local-damping", type=float, default=0.7, help="Cundall coefficient (default %(default)g)")
     p.add_argument("--platen-friction", type=float, default=0.3, help="steel platens: interface mu")
