@@ -63,9 +63,7 @@ def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping,
                          0.0, 0.0, ramp, dt, local_damping, viscous_damping, pledger, pdiag)
         kr.update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag)
         status = kr.step_status(ledger[kr.KINETIC] + pledger[kr.KINETIC], ledger[kr.W_EXT] + pledger[kr.W_EXT],
-                                base, diag, drift_limit, dt, dx_limit)
-        if status == kr.REBUILD and not kr.stale(q, q_ref, diag, drift_limit):
-            status = kr.OK
+                                base, diag, drift_limit, dt, dx_limit, q, q_ref)
         if status != kr.OK:
             return s + 1, status
     return nsteps, kr.OK

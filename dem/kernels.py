@@ -93,9 +93,9 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
     """Add bond forces to f; break bonds that reach their strength; broken bonds act
     as frictional contacts with zero-force distance L0. Strengths as forces: tensile
     f_t = sigma_t A_c, Mohr-Coulomb |Fs| < f_c - Fn tan(phi) with f_c = c A_c (Fn > 0 in
-    tension). The stored energies (ledger
-    U_BOND, U_CONTACT) and the force sum (diag SUM_PAIR_FORCE) are summed only when
-    `measure` (dissipation is booked every step). Every break is recorded:
+    tension). The stored energies (ledger U_BOND, U_CONTACT) and the force sum (diag
+    SUM_PAIR_FORCE) are summed only when `measure` (dissipation is booked every step).
+    Every break is recorded:
     ev_int[k] = (bond, step, mode), ev_flt[k] = (stored energy, x_mid, y_mid).
     Model SOFTENING: tension softens linearly to the opening w_f = 2 G_f/sigma_t
     (dem.fracture.softening_update), the bond separates at w_f; shear stays brittle.
@@ -192,12 +192,9 @@ def contact_forces(q, v, f, ci, cj, ratio_i, L0, kn, ks, us, mu, dt, measure, le
 
 
 @njit(inline="always", **FAST)
-def _damped_update(vm, fk, mass, dt, local_damping, viscous_damping):
-    """v+ = v- + dt (F + F_d)/m, F_d = -c m v- - a |F| sgn(v-); returns v+ and F_d."""
-    fd = -viscous_damping * mass * vm
-    if local_damping > 0.0 and vm != 0.0:
-        fd -= local_damping * abs(fk) * (1.0 if vm > 0.0 else -1.0)
-    return vm + dt * (fk + fd) / mass, fd
+def _damping_force(vm, fk, mass, local_damping, viscous_damping):
+    """F_d = -c m v- - a |F| sgn(v-) (sgn 0 = 0), branch-free so that loops vectorise."""
+    return -viscous_damping * mass * vm - local_damping * abs(fk) * ((vm > 0.0) * 1.0 - (vm < 0.0) * 1.0)
 
 
 @njit(**EXACT)
@@ -226,8 +223,8 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
     the reaction before the release of broken bonds (fr) at its end; x += dt v+. Kinetic
     energy at the full step is the leapfrog invariant 1/2 m v- v+. diag[MAX_DRIFT] grows
     by sqrt(2) max|v_x|, |v_y| dt (a bound on any disc's displacement since the last
-    contact search). The
-    pass over all DOFs is branch-free (masked by free_minv != 0) so that it vectorises.
+    contact search). The pass over all DOFs is branch-free (masked by free_minv != 0) so
+    that it vectorises.
     """
     n = q.shape[1]
     ke = 0.0
@@ -243,10 +240,7 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
             vm = v[k, p]
             mass = m[k, p]
             fk = f[k, p] + mass * g
-            fd = 0.0
-            if damped:
-                fd = -viscous_damping * mass * vm - local_damping * abs(fk) * (
-                    (vm > 0.0) * 1.0 - (vm < 0.0) * 1.0)
+            fd = _damping_force(vm, fk, mass, local_damping, viscous_damping) if damped else 0.0
             vp = vm + dt * (fk + fd) * free_minv[k, p]
             on = 1.0 if free_minv[k, p] != 0.0 else 0.0
             dx = dt * vp * on
@@ -268,7 +262,8 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
             fb = mass * (vp - vm) / dt - f[k, p]  # fext + m g + reaction
             w += 0.5 * (fb_prev[k, p] + fb - fr[k, p]) * dx_prev[k, p]
         else:
-            vp, fd = _damped_update(vm, fk, mass, dt, local_damping, viscous_damping)
+            fd = _damping_force(vm, fk, mass, local_damping, viscous_damping)
+            vp = vm + dt * (fk + fd) / mass
             fb = fk - f[k, p]  # fext + m g
             w += 0.5 * (fb_prev[k, p] + fb) * dx_prev[k, p]
             dd -= fd * dt * vp
@@ -341,23 +336,6 @@ def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, 
 
 
 @njit(**EXACT)
-def step_status(kinetic, work, base, diag, drift_limit, dt, dx_limit):
-    """NOT_FINITE; BLOWUP (kinetic energy above BLOWUP_FACTOR x (boundary work + the energy
-    at the start of the call `base`): energy is being created); RUNAWAY (a disc moved more
-    than dx_limit in one step: contacts and the integrator no longer resolve it);
-    REBUILD (the drift bound exceeds drift_limit: the contact list may be stale); or OK."""
-    if not np.isfinite(kinetic) or not np.isfinite(work):
-        return NOT_FINITE
-    if kinetic > BLOWUP_FACTOR * (abs(work) + base) + ENERGY_FLOOR:
-        return BLOWUP
-    if diag[MAX_SPEED] * dt > dx_limit:
-        return RUNAWAY
-    if diag[MAX_DRIFT] > drift_limit:
-        return REBUILD
-    return OK
-
-
-@njit(**EXACT)
 def stale(q, q_ref, diag, drift_limit):
     """The drift bound reached drift_limit: is the contact list stale? True if a disc
     really moved more than drift_limit since the search at q_ref; else the bound is reset
@@ -373,6 +351,24 @@ def stale(q, q_ref, diag, drift_limit):
     return False
 
 
+@njit(**EXACT)
+def step_status(kinetic, work, base, diag, drift_limit, dt, dx_limit, q, q_ref):
+    """NOT_FINITE; BLOWUP (kinetic energy above BLOWUP_FACTOR x (boundary work + the energy
+    at the start of the call `base`): energy is being created); RUNAWAY (a disc moved more
+    than dx_limit in one step: contacts and the integrator no longer resolve it);
+    REBUILD (a disc q moved more than drift_limit since the contact search at q_ref,
+    checked when the drift bound reaches it); or OK."""
+    if not np.isfinite(kinetic) or not np.isfinite(work):
+        return NOT_FINITE
+    if kinetic > BLOWUP_FACTOR * (abs(work) + base) + ENERGY_FLOOR:
+        return BLOWUP
+    if diag[MAX_SPEED] * dt > dx_limit:
+        return RUNAWAY
+    if diag[MAX_DRIFT] > drift_limit and stale(q, q_ref, diag, drift_limit):
+        return REBUILD
+    return OK
+
+
 @njit(**FAST)
 def advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
             drift_limit, q_ref, base, dx_limit, B, C, FR, mu, EV, ledger, diag):
@@ -385,9 +381,7 @@ def advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous
         k0 = pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag, s == nsteps - 1)
         update_step(k0, ramp_factor(step, ramp_steps), dt, P, BC, gx, gy, local_damping,
                     viscous_damping, B, FR, EV, ledger, diag)
-        status = step_status(ledger[KINETIC], ledger[W_EXT], base, diag, drift_limit, dt, dx_limit)
-        if status == REBUILD and not stale(P[0], q_ref, diag, drift_limit):
-            status = OK
+        status = step_status(ledger[KINETIC], ledger[W_EXT], base, diag, drift_limit, dt, dx_limit, P[0], q_ref)
         if status != OK:
             return s + 1, status
     return nsteps, OK
