@@ -5,7 +5,8 @@ Specimen 5 cm x 10 cm, 13 097 discs, radii uniform in [0.228, 0.422] mm, rho 250
 E 30 GPa, nu 0.22, sigma_t = c = 3 MPa, phi = 30 deg. Loading: bottom particles held
 in y (one pinned in x) and the top particles driven down at a ramped velocity (the
 paper), free in x (--top free, both ends frictionless) or held in x (--top held, a rough
-top end), or FE steel platens with a frictional interface (--platens steel).
+top end), or FE steel platens with a frictional interface (--platens steel). With --hold
+the loading waits after breaks until the specimen is calm (hold_until_calm).
 Stiffness: the strain-energy equivalence of paper Eq. 2-4 applied to this specimen
 itself: one static solve at 1 MPa between rigid frictionless platens gives
 alpha = U_dem/U_fem against the plane-strain closed form, and every spring is scaled
@@ -44,6 +45,11 @@ UCS_RMIN, UCS_RMAX = 0.228e-3, 0.422e-3
 # both signs (+0.7 %, -1 % mean) and the band lies within 10 deg of Mohr-Coulomb in 5 of 5
 # (docs/results.md, "Loading rate")
 STRAIN_RATE = 0.025
+# quasi-static holds (run_ucs(hold=True), --hold): the loading waits after breaks until no break
+# for one wave transit of the width and an unbalanced-force ratio below CALM_RATIO (the
+# ratio while loading at 0.025 /s is about 1e-4), for at most MAX_HOLD_TRANSITS transits
+CALM_RATIO = 1e-3
+MAX_HOLD_TRANSITS = 200
 UCS_MATERIAL = Material(E=30e9, nu=0.22, rho=2500.0, tensile_strength=3e6, cohesion=3e6, friction_angle=30.0)
 PAPER = {"fracture_degree": 0.042, "crack_angle_deg": 64.0, "penetration": [1.53, 1.69],
          "report_strain": 258e-6, "mohr_coulomb_angle_deg": 60.0}
@@ -100,10 +106,12 @@ class Probe:
         tol = 2 * p.r.mean()
         self.left = np.flatnonzero(p.x - p.r < (p.x - p.r).min() + tol)
         self.right = np.flatnonzero(p.x + p.r > (p.x + p.r).max() - tol)
-        self.top = np.flatnonzero(p.y + p.r > (p.y + p.r).max() - tol)
+        # the driven top discs, or with platens the top layer (within one diameter)
+        self.top = run.top_particles if run.pl is None else np.flatnonzero(p.y + p.r > (p.y + p.r).max() - tol)
 
     def strain(self) -> float:
-        """Axial compressive strain: mean shortening of the top layer over H."""
+        """Axial compressive strain: mean shortening of the top (driven discs or top layer)
+        over H; with the driven discs it stands still while the loading is held."""
         return float(-self.run.dem.displacement[1, self.top].mean() / self.H)
 
     def lateral_strain(self) -> float:
@@ -129,31 +137,83 @@ def crack_state(run, box) -> tuple[bool, bool]:
     return bool(pen.through_going.any()), pen.cut
 
 
+def wave_transit_steps(run, length: float) -> int:
+    """Steps an elastic wave (c = sqrt(E/rho)) takes to cross `length`."""
+    m = run.scene.material
+    return max(1, math.ceil(length / math.sqrt(m.E / m.rho) / run.dt))
+
+
+def hold_until_calm(run, breaks: int, check: int, calm: float, max_checks: int) -> tuple[int, int, bool]:
+    """Quasi-static loading: after new breaks (more than `breaks` so far) stop the driven
+    top and let the specimen settle until a whole `check` interval passes without a new
+    break and the unbalanced-force ratio is below `calm` (at most max_checks intervals);
+    then resume. Returns (steps held, breaks now, settled)."""
+    n = run.dem.breaks().bond.size
+    if n == breaks:
+        return 0, n, True
+    v = run.top_velocity
+    run.top_velocity = 0.0
+    held, settled = 0, False
+    for _ in range(max_checks):
+        run.run(check)
+        held += check
+        m = run.dem.breaks().bond.size
+        if m == n and run.unbalanced_force_ratio() < calm:
+            settled = True
+            break
+        n = m
+    run.top_velocity = v
+    return held, n, settled
+
+
 def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE, strain_limit=1.2e-3,
             records=600, frames=12, seed=1, out=None, progress=True, material=UCS_MATERIAL,
             local_damping=0.7, platen_friction=0.3, safety=0.8, skin=None, platen_model="fe-dynamic",
-            top="free") -> dict:
+            top="free", hold=False, calm=CALM_RATIO, max_hold=MAX_HOLD_TRANSITS) -> dict:
     """Load through the peak into softening: to strain_limit, or below half the peak once
-    P1 (a crack cluster that cuts the specimen, after the peak) has been seen."""
+    P1 (a crack cluster that cuts the specimen, after the peak) has been seen. With
+    `hold`, the loading stops after every break until the specimen is calm
+    (hold_until_calm, checked every wave transit of the width; max_hold transits at
+    most), so that every break cascade runs out at the load that started it. The peak is
+    tracked at that check interval, the curve and P1 at the records."""
     t0 = time.perf_counter()
     pack = ucs_pack(checks.positive_int("particles", particles, minimum=50), seed)
+    calm = checks.positive("calm", calm)
+    max_hold = checks.positive_int("max_hold", max_hold)
     alpha = energy_alpha(pack, material)
     run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=alpha,
                 local_damping=local_damping, platen_friction=platen_friction, safety=safety, skin=skin,
                 platen_model=platen_model, top=top)
     probe = Probe(run)
     box = ((pack.x - pack.r).min(), (pack.y - pack.r).min(), (pack.x + pack.r).max(), (pack.y + pack.r).max())
-    total_steps = int(strain_limit / strain_rate / run.dt) + run.ramp_steps
+    total_steps = int(strain_limit / strain_rate / run.dt) + run.ramp_steps  # steps with the top moving
     every = max(1, total_steps // checks.positive_int("records", records))
+    check = min(every, wave_transit_steps(run, pack.width))
     series = VtkSeries(Path(out) / "vtk") if out else None
     frame_every = max(1, records // max(frames, 1))
-    rows, p1, strict, peak = [], None, None, (0.0, 0.0, 0.0)
+    rows, p1, strict, peak = [], None, None, (0.0, 0.0, 0.0, 0)
+    held = {"holds": 0, "held_steps": 0, "unsettled": 0}
     bar = tqdm(total=total_steps, desc=f"ucs {pack.n} discs", unit="step", file=sys.stderr,
                disable=not progress, mininterval=2.0)
-    k = 0
-    while run.dem.step_count < total_steps:
-        run.run(every)
-        bar.update(every)
+    k = moved = breaks = 0
+    while moved < total_steps:
+        todo = every
+        while todo > 0:
+            n = min(check, todo)
+            run.run(n)
+            moved += n
+            todo -= n
+            bar.update(n)
+            if hold:
+                h, breaks, settled = hold_until_calm(run, breaks, check, calm, max_hold)
+                if h:
+                    held["holds"] += 1
+                    held["held_steps"] += h
+                    held["unsettled"] += not settled
+            stress = probe.stress()
+            if stress > peak[0]:
+                deg = indices.fracture_degree(run.dem.bonds.area, run.dem.bonds.state)
+                peak = (stress, probe.strain(), deg.total, run.dem.step_count)
         e = run.energy()
         rec = run.dem.breaks()
         deg = indices.fracture_degree(run.dem.bonds.area, run.dem.bonds.state)
@@ -162,9 +222,7 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
                "fracture_degree": deg.total, "fracture_degree_tensile": deg.tensile,
                "fracture_degree_shear": deg.shear, **e}
         rows.append(row)
-        if row["stress"] > peak[0]:
-            peak = (row["stress"], row["strain"], row["fracture_degree"])
-        elif row["stress"] < peak[0] and (p1 is None or strict is None):
+        if row["stress"] < peak[0] and row["step"] > peak[3] and (p1 is None or strict is None):
             through, cut = crack_state(run, box)
             if p1 is None and cut:
                 p1 = {"row": row, "state": indices.fracture_state_of(run.dem, box=box, reference=True),
@@ -179,7 +237,7 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     bar.close()
     res = summarize(run, rows, p1, peak, pack, alpha, box, strict)
     res.update(platens=platens, top=top, seed=seed, records=records, strain_rate=strain_rate,
-               wall_time=time.perf_counter() - t0)
+               hold=bool(hold), **held, wall_time=time.perf_counter() - t0)
     if out:
         write_outputs(Path(out), run, rows, p1, res, box)
     return res
@@ -200,6 +258,7 @@ def summarize(run, rows, p1, peak, pack, alpha, box, strict=None) -> dict:
     final = rows[-1]
     res = {"particles": int(pack.n), "bonds": int(run.dem.bonds.n), "alpha": float(alpha),
            "peak_stress": float(peak[0]), "strain_at_peak": float(peak[1]), "fracture_degree_at_peak": float(peak[2]),
+           "step_at_peak": int(peak[3]),
            "youngs_modulus": float(E), "poisson_ratio": float(nu), "steps": int(run.dem.step_count),
            "dt": run.dt, "final_strain": final["strain"],
            "energy_residual": float(abs(final["residual"]) / max(abs(final["boundary_work"]), 1e-300)),
@@ -274,6 +333,8 @@ def add_parser(sub):
     p.add_argument("--top", choices=("free", "held"), default="free",
                    help="without platens: the driven top discs free in x (default) or held in x (a rough end)")
     p.add_argument("--records", type=int, default=600, help="records over the strain range (default %(default)d)")
+    p.add_argument("--hold", action="store_true",
+                   help="quasi-static holds: after breaks the top stops until the specimen is calm")
     p.add_argument("--check-rate", action="store_true",
                    help="run again at half the strain rate and report the change of the peak stress")
     p.add_argument("--out", default="results/ucs")
@@ -284,7 +345,7 @@ def add_parser(sub):
 def run(args) -> dict:
     kw = dict(particles=args.particles, platens=args.platens, strain_limit=args.strain_limit, seed=args.seed,
               local_damping=args.local_damping, platen_friction=args.platen_friction, top=args.top,
-              records=args.records)
+              records=args.records, hold=args.hold)
     res = run_ucs(strain_rate=args.strain_rate, out=args.out, **kw)
     if args.check_rate:
         half = run_ucs(strain_rate=0.5 * args.strain_rate, **kw)
@@ -293,7 +354,7 @@ def run(args) -> dict:
                              "peak_change": half["peak_stress"] / res["peak_stress"] - 1.0,
                              **{k: half[k] for k in ("report_strain", "fracture_degree", "band_angle_deg",
                                                      "angle_to_mohr_coulomb_deg")},
-                             "wall_time": half["wall_time"]}
+                             "holds": half["holds"], "wall_time": half["wall_time"]}
         write_json(Path(args.out) / "ucs.json", res)
     if not args.json:
         for k in ("particles", "peak_stress", "strain_at_peak", "youngs_modulus", "poisson_ratio", "report_strain",
@@ -305,11 +366,12 @@ def run(args) -> dict:
 def analyse(out, seed=1, particles=UCS_PARTICLES, widths=(1, 2, 4, 8, 16)) -> dict:
     """Sensitivity of the P1 report to how it is measured, from the files of a run with
     --out (ucs_series.csv, breaks_all.csv; the same seed and particles): P1 at break
-    resolution (the first break after the peak record at which a crack cuts, found by
+    resolution (the first break after the peak at which a crack cuts, found by
     bisection) against P1 at records; at P1 the band angle for Hough strips of `widths`
     mean diameters, of all breaks, of the cutting clusters and of shear breaks alone, and
     the covariance axis of the largest cluster. Cluster extents on the elastic state."""
     import csv
+    import json
 
     from dem.bonds import install_bonds
 
@@ -342,12 +404,16 @@ def analyse(out, seed=1, particles=UCS_PARTICLES, widths=(1, 2, 4, 8, 16)) -> di
                 "cluster_covariance_deg": indices.crack_direction(x[pen.members], y[pen.members],
                                                                   a[pen.members]).angle_deg}
 
-    k = int(np.argmax(stress))
-    after = [i for i in range(k + 1, len(ser)) if stress[i] < stress[k] and state(step[i])[1].cut]
+    with open(out / "ucs.json") as f:
+        peak = json.load(f)  # the peak as run_ucs tracked it (between records too)
+    after = [i for i in range(len(ser)) if step[i] > peak["step_at_peak"] and stress[i] < peak["peak_stress"]
+             and state(step[i])[1].cut]
     if not after:
         return {"p1_record": None}
     kp = after[0]
-    cand = np.unique(br["step"][(br["step"] > step[kp - 1]) & (br["step"] <= step[kp])])
+    lo_step = max(step[kp - 1], peak["step_at_peak"]) if kp else peak["step_at_peak"]
+    cand = np.unique(br["step"][(br["step"] > lo_step) & (br["step"] <= step[kp])])
+    cand = cand if cand.size else np.array([step[kp]])  # it cut already at the peak
     lo, hi = 0, len(cand) - 1
     while lo < hi:  # the first break step at which a crack cuts
         mid = (lo + hi) // 2

@@ -327,6 +327,21 @@ class CoupledRun:
         return out
 
     # ----- stepping -----------------------------------------------------------
+    @property
+    def top_velocity(self) -> float:
+        """Prescribed vertical velocity of the driven top (particles, or the top platen's
+        face nodes) before the load ramp [m/s]; setting it holds (0) or resumes the loading."""
+        if self.pl is None:
+            return float(self.dem.vpres[1, self.top_particles[0]])
+        return float(self.pl.vpres[1, self.pl.top_face_nodes[0]])
+
+    @top_velocity.setter
+    def top_velocity(self, v: float):
+        if self.pl is None:
+            self.dem.vpres[1, self.top_particles] = v
+        else:
+            self.pl.vpres[1, self.pl.top_face_nodes] = v
+
     def _advance(self, nsteps):
         """Advance; a Servo loading re-sets the top velocity every `every` steps."""
         if self.servo is None:
@@ -334,11 +349,8 @@ class CoupledRun:
         while nsteps > 0:
             n = min(self.servo.every, nsteps)
             error = self.servo.stress - self.reaction_bottom() / (self.packing.width * self.scene.material.thickness)
-            v = -float(np.clip(self.servo.gain * error, -self.servo.max_velocity, self.servo.max_velocity))
-            if self.pl is None:
-                self.dem.vpres[1, self.top_particles] = v
-            else:
-                self.pl.vpres[1, self.pl.top_face_nodes] = v
+            self.top_velocity = -float(np.clip(self.servo.gain * error, -self.servo.max_velocity,
+                                               self.servo.max_velocity))
             self._advance_load(n)
             nsteps -= n
 
