@@ -221,7 +221,11 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
     ramp vpres, reaction R = m (v+ - v-)/dt - F) or carry an applied load fext; their
     work is the trapezoid of the external force (fext + R) over the last interval, with
     the reaction before the release of broken bonds (fr) at its end; x += dt v+. Kinetic
-    energy at the full step is the leapfrog invariant 1/2 m v- v+. diag[MAX_DRIFT] grows
+    energy at the full step is the leapfrog invariant 1/2 m v- v+; its change over a step,
+    1/2 m v_(n-1/2) (v_(n+1/2) - v_(n-3/2)), sees each force at x_n over the midpoint
+    displacement dt (v- + v+)/2, so the damping's work is booked over that (booked over
+    dt v+ alone it misses 1/2 F_d (dx_(n-1/2) - dx_(n+1/2)) a step, which does not cancel
+    where F_d jumps: local damping at every reversal). diag[MAX_DRIFT] grows
     by sqrt(2) max|v_x|, |v_y| dt (a bound on any disc's displacement since the last
     contact search). The pass over all DOFs is branch-free (masked by free_minv != 0) so
     that it vectorises.
@@ -245,7 +249,7 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
             on = 1.0 if free_minv[k, p] != 0.0 else 0.0
             dx = dt * vp * on
             ke += 0.5 * mass * vm * vp * on
-            dd -= fd * dx
+            dd -= fd * 0.5 * dt * (vm + vp) * on
             w += mass * g * dx
             unb += abs(fk) * on * translation
             nfree += on * translation
@@ -266,7 +270,7 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
             vp = vm + dt * (fk + fd) / mass
             fb = fk - f[k, p]  # fext + m g
             w += 0.5 * (fb_prev[k, p] + fb) * dx_prev[k, p]
-            dd -= fd * dt * vp
+            dd -= fd * 0.5 * dt * (vm + vp)
             if k < 2:
                 unb += abs(fk)
                 nfree += 1
