@@ -8,16 +8,26 @@ mass velocity V (velocities scaled as V + lam (v - V): momentum kept); what they
 banked (ledger BANK = -owed) and taken as kinetic energy appears. dE < 0 is given back
 as an equal-and-opposite impulse J along the released bond force d (unit, on i): -J d on
 i and +J d on j, the recoil of the two sides away from the crack, with
-J (v_j - v_i).d + J^2 (1/m_i + 1/m_j)/2 = |dE|. Energies use the synchronous velocities
+J (v_j - v_i).d + J^2 (1/m_i + 1/m_j)/2 = |dE| (a supported component takes no share:
+_give_impulse). Energies use the synchronous velocities
 v_n = v_(n-1/2) + dt F/(2m), so the leapfrog kinetic energy 1/2 m v_(n-1/2) v_(n+1/2)
 changes by exactly the booked amount (without damping).
+
+Softening bond (always): its envelope dissipates G_f A_c on the way to w_f, so what its
+tensile separation still releases, E_r (the overshoot 1/2 kn (dn - w_f)^2 of the step
+that crossed w_f, its shear spring, and release_consistency's share), is an artefact of
+the time step; it is given back whole by the same impulse (dE = -E_r, either sign:
+J < 0 brakes the opening pair when E_r < 0), so that each separated bond dissipates
+G_f A_c exactly: softening dissipation + E_r - returned = G_f A_c. Its shear breaks stay
+brittle (released, not corrected unless the correction is on).
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-from dem.layout import BANK, D_FRAC, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED, FAST
+from dem.bonds import BROKEN_TENSILE
+from dem.layout import BANK, D_FRAC, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED, FAST, SOFTENING
 
 GROUP_MAX = 64
 
@@ -37,6 +47,21 @@ def softening_update(dn, w, kn, area, sigma_t, gf):
         w_new = wf
     dissipated = area * sigma_t * (1.0 - 0.5 * (w + w_new) / wf) * (w_new - w)
     return kn * (dn - w_new), w_new, dissipated, w_new >= wf
+
+
+@njit(**FAST)
+def separation_kink(q, v, dt, i, j, L0, kn, w0, wf, fr, dissipated):
+    """What the leapfrog's trapezoid misses in the step in which a softening bond crosses
+    w_f: it credits the plastic increment w_f - w0 of the step with the mean force
+    1/2 (F_(n-1) + F_r) (F_(n-1) = kn (dn_(n-1) - w0) at x_(n-1) = x_n - dt v_(n-1/2), F_r
+    the bond force at x_n, whose release release_consistency books), the envelope with
+    `dissipated`. Returns dissipated - 1/2 (F_(n-1) + F_r) (w_f - w0), to be taken off the
+    release so that the release plus `dissipated` is what the step really lost (zero on the
+    envelope's straight parts; at w_f it grows with the overshoot)."""
+    dx = q[0, j] - dt * v[0, j] - q[0, i] + dt * v[0, i]
+    dy = q[1, j] - dt * v[1, j] - q[1, i] + dt * v[1, i]
+    f_prev = kn * (np.sqrt(dx * dx + dy * dy) - L0 - w0)
+    return dissipated - 0.5 * (f_prev + fr) * (wf - w0)
 
 
 @njit(**FAST)
@@ -128,39 +153,59 @@ def _take_kinetic(buf, n, amount, v, f, fext, m, gx, gy, dt, drain):
 
 @njit(**FAST)
 def _give_impulse(i, j, dx, dy, energy, v, f, fext, m, fixed, gx, gy, dt):
-    """Impulses -J d on i and +J d on j raising the pair's kinetic energy by `energy`
-    (J from the quadratic in the module docstring); False when a disc is supported."""
-    if fixed[0, i] or fixed[1, i] or fixed[0, j] or fixed[1, j]:
-        return False
+    """Impulses -J d on i and +J d on j changing the kinetic energy of their free
+    components by `energy`: J w + J^2 a = energy with w = sum over free components of
+    -/+ v_c d_c (= (v_j - v_i).d when both discs are free) and a = sum of d_c^2/(2 m), root
+    J = (-w + sqrt(w^2 + 4 a energy))/(2a) (energy > 0: the recoil J > 0; energy < 0: the
+    small J < 0 that brakes an opening pair, w > 0, real while w^2/(4a) covers -energy). A
+    supported component keeps its velocity (its support takes its share of the impulse:
+    momentum is kept when both discs are free). False, and nothing done, where no such J
+    exists or every component is supported."""
     norm = np.sqrt(dx * dx + dy * dy)
     if norm == 0.0:
         return False
-    dx /= norm
-    dy /= norm
-    w = ((_sync(v, f, fext, m, gx, 0, j, dt) - _sync(v, f, fext, m, gx, 0, i, dt)) * dx
-         + (_sync(v, f, fext, m, gy, 1, j, dt) - _sync(v, f, fext, m, gy, 1, i, dt)) * dy)
-    a = 0.5 * (1.0 / m[0, i] + 1.0 / m[0, j])
-    J = (-w + np.sqrt(w * w + 4.0 * a * energy)) / (2.0 * a)
-    v[0, i] -= J * dx / m[0, i]
-    v[1, i] -= J * dy / m[1, i]
-    v[0, j] += J * dx / m[0, j]
-    v[1, j] += J * dy / m[1, j]
+    w = 0.0
+    a = 0.0
+    for c in range(2):
+        dc = (dx if c == 0 else dy) / norm
+        g = gx if c == 0 else gy
+        if not fixed[c, i]:
+            w -= dc * _sync(v, f, fext, m, g, c, i, dt)
+            a += 0.5 * dc * dc / m[c, i]
+        if not fixed[c, j]:
+            w += dc * _sync(v, f, fext, m, g, c, j, dt)
+            a += 0.5 * dc * dc / m[c, j]
+    disc = w * w + 4.0 * a * energy
+    if a == 0.0 or (energy < 0.0 and (w <= 0.0 or disc < 0.0)):
+        return False
+    J = (-w + np.sqrt(disc)) / (2.0 * a)
+    for c in range(2):
+        dc = (dx if c == 0 else dy) / norm
+        if not fixed[c, i]:
+            v[c, i] -= J * dc / m[c, i]
+        if not fixed[c, j]:
+            v[c, j] += J * dc / m[c, j]
     return True
 
 
 @njit(**FAST)
 def correct_breaks(k0, ev_int, ev_flt, ev_count, v, f, fext, m, fixed, gx, gy, dt,
-                   bi, bj, area, state, gf, adj_ptr, adj_bond, owed, drain, ledger):
-    """Apply the correction to the breaks recorded since event k0 (see module docstring)."""
+                   bi, bj, area, state, gf, model, on, adj_ptr, adj_bond, owed, drain, ledger):
+    """Settle the breaks recorded since event k0 (module docstring): a softening bond's
+    tensile separation returns its release, dE = -E_r, by the impulse; with the
+    correction on, every other break is charged dE = G_f A_c - E_r."""
     buf = np.empty(GROUP_MAX, np.int64)
     for k in range(k0, ev_count[0]):
         b = ev_int[k, 0]
-        dE = gf[b] * area[b] - ev_flt[k, EV_RELEASED]
+        separated = model == SOFTENING and ev_int[k, 2] == BROKEN_TENSILE
+        if not (on or separated):
+            continue
+        dE = (0.0 if separated else gf[b] * area[b]) - ev_flt[k, EV_RELEASED]
         ledger[D_FRAC] += dE
-        if dE < 0.0:
+        if dE < 0.0 or separated:
             if not _give_impulse(bi[b], bj[b], ev_flt[k, EV_FX], ev_flt[k, EV_FY], -dE,
                                  v, f, fext, m, fixed, gx, gy, dt):
-                ledger[D_FRAC] -= dE  # nothing could be given back: the surplus stays dissipated
+                ledger[D_FRAC] -= dE  # no impulse possible: the break stays as released
         elif dE > 0.0:
             n = _group(b, bi, bj, state, adj_ptr, adj_bond, fixed, buf)
             taken = _take_kinetic(buf, n, dE, v, f, fext, m, gx, gy, dt, drain)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from dem.fracture import correct_breaks, drain_bank, release_consistency, softening_update
+from dem.fracture import correct_breaks, drain_bank, release_consistency, separation_kink, softening_update
 from dem.layout import (BANK, BLOWUP, BLOWUP_FACTOR, D_DAMP, D_FRAC, D_FRIC, DIAG_SIZE,  # noqa: F401
                         DRIFT_FRACTION, ENERGY_FLOOR, EXACT, MAX_SPEED, RUNAWAY, RUNAWAY_FRACTION, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED, EV_STORED, EV_X, EV_Y,
                         FAST, KINETIC, LEDGER_SIZE, MAX_DRIFT, N_FREE, N_PAIRS, NOT_FINITE, OK, REBUILD,
@@ -98,7 +98,9 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
     Every break is recorded:
     ev_int[k] = (bond, step, mode), ev_flt[k] = (stored energy, x_mid, y_mid).
     Model SOFTENING: tension softens linearly to the opening w_f = 2 G_f/sigma_t
-    (dem.fracture.softening_update), the bond separates at w_f; shear stays brittle.
+    (dem.fracture.softening_update), the bond separates at w_f (its release, less the
+    trapezoid's miss at the kink, dem.fracture.separation_kink, is returned by
+    dem.fracture.correct_breaks); shear stays brittle.
     A bond that breaks at x_n is released at x_n: f holds the force after the release,
     fr the force released (bond force minus the contact force that replaces it), so the
     boundary work can integrate the force before the release up to x_n and after it on."""
@@ -116,11 +118,14 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
             fs = ks[b] * s
             a = area[b]
             mode = 0
+            kink = 0.0
             if model == SOFTENING and gf[b] > 0.0:
-                fn, w[b], dissipated, separated = softening_update(dn, w[b], kn[b], a, f_t[b] / a, gf[b])
+                fn, w_new, dissipated, separated = softening_update(dn, w[b], kn[b], a, f_t[b] / a, gf[b])
                 ledger[D_FRAC] += dissipated
                 if separated:
                     mode = 1
+                    kink = separation_kink(q, v, dt, i, j, L0[b], kn[b], w[b], w_new, fn, dissipated)
+                w[b] = w_new
             else:
                 fn = kn[b] * dn
                 if fn >= f_t[b]:
@@ -148,12 +153,12 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
             fs_b = fs
             fn, fs, s, e_c, lost = _frictional(dn, s, 0.0, kn[b], ks[b], mu)
             _apply(fr, i, j, fn_b - fn, fs_b - fs, nx, ny, li, lj)
-            ev_flt[k, EV_RELEASED] = e_stored - e_c  # all the contact does not retain
+            ev_flt[k, EV_RELEASED] = e_stored - e_c - kink  # all the contact does not retain
             ev_flt[k, EV_FX] = (fn_b - fn) * nx - (fs_b - fs) * ny
             ev_flt[k, EV_FY] = (fn_b - fn) * ny + (fs_b - fs) * nx
             ev_flt[k, EV_MI] = li * (fs_b - fs)
             ev_flt[k, EV_MJ] = lj * (fs_b - fs)
-            ledger[D_FRAC] += e_stored - e_c
+            ledger[D_FRAC] += e_stored - e_c - kink
         else:
             fn, fs, s, e_c, lost = _frictional(dn, us[b], dus, kn[b], ks[b], mu)
             ledger[D_FRIC] += lost
@@ -316,17 +321,18 @@ def pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag, measure=True):
 
 @njit(**FAST)
 def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag):
-    """Fracture-energy correction of this step's breaks and draining of the bank (when
-    on), then integrate the DOFs (BC = (free_minv, bk, bp, fixed, vpres, fext, fb_prev,
+    """Settle this step's breaks (dem.fracture.correct_breaks: with the correction on, or
+    a softening bond's separation) and drain the bank (correction on), then integrate the DOFs (BC = (free_minv, bk, bp, fixed, vpres, fext, fb_prev,
     dx_prev), see boundary_dofs) and clear the released forces of the bonds broken in
     this step."""
     q, v, f, fr, m = P
     free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
     release_consistency(k0, EV[0], EV[1], EV[2], v, fixed, dt, B[0], B[1], ledger)
-    if FR[1]:
-        model, on, adj_ptr, adj_bond, owed, drain = FR
+    model, on, adj_ptr, adj_bond, owed, drain = FR
+    if EV[2][0] > k0 and (on or model == SOFTENING):  # per break only: the idle step skips it
         correct_breaks(k0, EV[0], EV[1], EV[2], v, f, fext, m, fixed, gx, gy, dt, B[0], B[1], B[4], B[8],
-                       B[13], adj_ptr, adj_bond, owed, drain, ledger)
+                       B[13], model, on, adj_ptr, adj_bond, owed, drain, ledger)
+    if on:
         drain_bank(v, f, fext, m, fixed, gx, gy, dt, B[0], B[1], B[8], adj_ptr, adj_bond, owed, drain, ledger)
     integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
               gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag)

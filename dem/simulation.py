@@ -33,7 +33,9 @@ class SimulationError(RuntimeError):
 class BreakRecord:
     """Bond breaks in order: bond index, step, time [s], mode (1 tensile, 2 shear),
     position of the bond midpoint [m], area A_c [m^2], stored energy at break [J],
-    elastic energy the break released (stored minus what a contact keeps) [J]."""
+    energy the break released as the leapfrog sees it (stored minus what a contact keeps,
+    dem.fracture.release_consistency; for a softening bond's separation also less
+    separation_kink, and returned to the pair) [J]."""
 
     bond: np.ndarray
     step: np.ndarray
@@ -86,7 +88,9 @@ class Simulation:
     contacts between unbonded pairs (cell list with a skin, rebuilt when a particle
     moved more than 0.45 skin); gravity (gx, gy) [m/s^2].
     bond_model: 'brittle' (linear to the strength, then released) or 'softening' (linear
-    softening in tension to w_f = 2 G_f/sigma_t); fracture_correction: the paper's
+    softening in tension to w_f = 2 G_f/sigma_t; the energy a bond still releases when it
+    separates, an artefact of the step that crosses w_f, is returned to the pair, so each
+    separation dissipates G_f A_c exactly); fracture_correction: the paper's
     kinetic-energy correction of every break to G_f A_c (dem.fracture), with the bank
     drained by at most `drain` of a group's relative kinetic energy per step.
     """

@@ -104,6 +104,55 @@ def test_softening_bond_dissipates_gf_area():
     assert abs(e["residual"]) < 1e-4 * e["boundary_work"]
 
 
+def at_the_peak(gf, speed, fix_first=False):
+    """A softening pair stretched to its strength, pulled apart at 2 x speed: on the
+    envelope from the first step, so the only kink is the step that crosses w_f."""
+    mat = Material(**STRENGTH, fracture_energy=gf)
+    sim = chain(2, mat, bond_model="softening", safety=0.5)
+    b = sim.bonds
+    sim.q[0, 1] += b.sigma_t[0] * b.area[0] / b.kn[0]
+    if fix_first:
+        sim.fix(0)
+        sim.v[0, 1] = 2 * speed
+    else:
+        pull_apart(sim, speed)
+    sim.run(1)
+    return sim, 2 * gf / mat.tensile_strength
+
+
+@pytest.mark.parametrize("speed", [3.0, 10.0, 20.0])
+def test_softening_separation_returns_what_the_crossing_step_releases(speed):
+    """A step opens the pair by 0.14, 0.46, 0.93 w_f: the bond separates past w_f, still
+    stretched (stored 0.01 ... 48 G_f A at x_n). What that step really released is given
+    back to the pair by an impulse: D_frac = G_f A, the ledger closes, momentum is kept."""
+    gf = 20.0
+    sim, wf = at_the_peak(gf, speed)
+    e0, p0 = total(sim), momentum(sim)
+    assert 2 * speed * sim.dt / wf == pytest.approx(0.0464 * speed, rel=0.01)
+    for _ in range(30):
+        sim.run(1)
+        assert total(sim) == pytest.approx(e0, rel=1e-11)
+        assert np.all(np.abs(momentum(sim) - p0) < 1e-12 * sim.m[0, 0] * speed)
+    brk = sim.breaks()
+    assert brk.bond.size == 1 and brk.mode[0] == 1
+    target = gf * brk.area[0]
+    assert sim.energy()["fracture_dissipation"] == pytest.approx(target, rel=5e-3)
+    assert sim.energy()["fracture_dissipation"] == pytest.approx(target, rel=1e-12)
+    assert 0.0 < brk.released[0] < 0.1 * brk.energy[0]  # returned: what the step released, not U(x_n)
+    assert sim.energy()["bank"] == 0.0
+
+
+def test_softening_separation_next_to_a_support_returns_to_the_free_disc():
+    gf = 20.0
+    sim, wf = at_the_peak(gf, 10.0, fix_first=True)
+    e0 = total(sim)
+    sim.run(30)
+    e = sim.energy()
+    assert sim.bonds.state[0] == 1
+    assert e["fracture_dissipation"] == pytest.approx(gf * sim.bonds.area[0], rel=1e-12)
+    assert e["boundary_work"] == 0.0 and total(sim) == pytest.approx(e0, rel=1e-11)  # the support does no work
+
+
 def test_fracture_options_need_a_fracture_energy():
     with pytest.raises(InputError, match="G_f"):
         chain(2, Material(**STRENGTH), fracture_correction=True)

@@ -61,7 +61,10 @@ def test_brittle_release_grows_with_radius_softening_dissipates_gf():
     soft = measure(0.08, "softening")
     assert soft["separated"] and soft["separated_bonds_per_area"] == pytest.approx(MATERIAL.fracture_energy,
                                                                                   rel=1e-9)
-    assert abs(soft["residual_fraction"]) < 0.01
+    # separations return their release: D_frac is the softening's (separated + diffuse) and shear breaks'
+    assert soft["fracture_dissipation"] == pytest.approx(soft["separated_dissipation"] + soft["diffuse_dissipation"]
+                                                         + soft["shear_dissipation"], rel=1e-9)
+    assert abs(soft["residual_fraction"]) < 1e-3 and abs(coarse["residual_fraction"]) < 1e-3
 
 
 def test_correction_pays_its_bank_when_the_specimen_stores_enough():
