@@ -66,12 +66,13 @@ class Loading:
 
 
 def force_dropped(force, fraction: float = 0.02, window: int = 10) -> bool:
-    """Complete separation: after the peak, |F| stayed below `fraction` of the peak over
-    the last `window` samples."""
+    """Complete separation: after the peak, the force averaged over the last `window`
+    samples is below `fraction` of the peak (averaged: an undamped specimen rings about
+    the force it still carries)."""
     F = np.asarray(force, dtype=float)
     if F.size < window + 1 or int(np.argmax(F)) >= F.size - window:
         return False
-    return bool(np.abs(F[-window:]).max() < fraction * F.max())
+    return bool(abs(F[-window:].mean()) < fraction * F.max())
 
 
 def displacement_run(sim, loaded, loading: Loading, *, stop=None) -> dict:

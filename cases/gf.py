@@ -32,9 +32,9 @@ import numpy as np
 
 from brittle import checks
 from brittle.atomic import save_figure, write_json
-from calibration.gf import (Curve, Loading, back_analysis, check_curve, displacement_run,
+from calibration.gf import (Curve, Loading, back_analysis, check_curve,
                             geometric_trials, read_curve, trial_work)
-from cases.size_objectivity import MATERIAL, MAX_OPENING, Specimen, notched_tension, separation
+from cases.size_objectivity import MATERIAL, Specimen, notched_tension, to_separation
 from coupling.output import write_csv
 
 BOND_MODELS = ("softening", "correction")
@@ -48,11 +48,11 @@ def scene(gf, *, radius, model, specimen, seed):
     return notched_tension(radius, model, gf=gf, specimen=specimen, seed=seed)
 
 
-def synthetic_experiment(factory, gf: float, velocity: float, samples: int = 1000):
-    """The synthetic test: factory(gf) loaded to complete separation (or MAX_OPENING w_f)."""
+def synthetic_experiment(factory, gf: float, velocity: float, samples_per_wf: float = 1000 / 12):
+    """The synthetic test: factory(gf) loaded to complete separation (else to the size
+    study's run limit: cases.size_objectivity.to_separation), samples_per_wf samples a w_f."""
     sim, loaded = factory(gf)
-    wf = 2.0 * gf / MATERIAL.tensile_strength
-    run = displacement_run(sim, loaded, Loading(velocity, MAX_OPENING * wf, samples), stop=separation(sim, loaded))
+    run = to_separation(sim, loaded, velocity, 2.0 * gf / MATERIAL.tensile_strength, samples_per_wf)
     return check_curve(run["displacement"], run["force"], "synthetic experiment")
 
 

@@ -9,10 +9,16 @@ Notches: the bonds crossing y = H/2 at x < 0.2 W and (double, the default) at
 x > 0.8 W are cut (they act as frictional contacts), ligament L = 0.6 W (0.8 W single).
 Bond models: 'brittle' (linear to sigma_t, released), 'correction' (the paper's
 kinetic-energy correction with its bank), 'softening' (linear softening to
-w_f = 2 G_f / sigma_t). A run ends at complete separation: the boundary force stayed
-below 2 % of its peak over 10 samples after the peak, or TAIL samples after no path of
-intact bonds joins the two clamped bands any more (an undamped specimen keeps ringing);
-else at 12 w_f of displacement.
+w_f = 2 G_f / sigma_t). A run ends at complete separation (`separation`): after the
+peak, the boundary force averaged over WINDOW_TRANSITS elastic-wave transits of the height
+(at least 10 samples) is below 2 % of its peak, or that long after no path of intact bonds
+joins the two clamped bands, and the correction's bank is paid (to BANK_TOLERANCE of
+D_frac); else at MAX_OPENING = 60 w_f. Averaged: undamped (the correction), the separated
+halves ring about the force still carried, by 10-20 % of the peak. A connected path is
+no load path: a chain of bonds is a mechanism (a disc's rotation is free, so the bonds
+meeting at it hinge) that carries nothing until pulled straight. The bank: the
+correction pays G_f A_c of the late, quasi-static breaks of such chains only from the
+kinetic energy of later breaks (the correction runs end at 6-21 w_f here).
 
 Measures (A_b: sum of A_c over the bonds broken during the run, L t: ligament area):
     D_frac / A_b           fracture dissipation booked per broken area
@@ -40,6 +46,7 @@ from brittle.atomic import save_figure, write_json, write_text
 from calibration.gf import Loading, displacement_run, force_dropped, run_all
 from coupling.output import write_csv
 from dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE, baseline_stiffness, install_bonds
+from dem.layout import BANK, D_FRAC
 from dem.material import Material
 from dem.packing import random_packing
 from dem.simulation import Simulation
@@ -54,9 +61,11 @@ MATERIAL = Material(E=30e9, nu=0.2, rho=2500.0, tensile_strength=3e6, cohesion=9
                     fracture_energy=50.0)
 RADII = (80e-3, 40e-3, 20e-3)
 VELOCITY = 0.003  # m/s
-SEPARATION_FRACTION, SEPARATION_WINDOW = 0.02, 10
-TAIL = 100  # samples after the bands came apart, for an undamped (ringing) specimen
-MAX_OPENING = 12.0  # run limit in w_f
+SEPARATION_FRACTION, SEPARATION_WINDOW = 0.02, 10  # force fraction; fewest samples averaged
+WINDOW_TRANSITS = 20.0  # averaging time: ~10 periods of a half's slowest ringing (quarter wave, 2 transits)
+BANK_TOLERANCE = 1e-3  # owed fraction of D_frac at which the bank counts as paid
+MAX_OPENING = 60.0  # run limit in w_f
+SAMPLES_PER_WF = 2000 / 12  # curve samples per w_f of displacement
 
 
 @dataclass(frozen=True)
@@ -149,18 +158,31 @@ def disconnected(sim, a, b) -> bool:
     return not np.intersect1d(lab[np.asarray(a)], lab[np.asarray(b)]).size
 
 
-def separation(sim, top, tail: int = TAIL):
-    """stop(force) for displacement_run: complete separation (module docstring)."""
+def separation(sim, top, window: int | None = None):
+    """stop(force) for displacement_run, called once a sample from the start of the run:
+    complete separation (module docstring). `window`: samples to average over (default:
+    WINDOW_TRANSITS transits of the specimen's height, from the steps a sample takes)."""
     bottom = np.setdiff1d(np.flatnonzero(sim.fixed[1]), top)
+    transit = np.ptp(sim.q0[1]) / np.sqrt(sim.material.E / sim.material.rho)
+    start = sim.step_count
     apart = []
 
     def stop(force) -> bool:
-        if force_dropped(force, SEPARATION_FRACTION, SEPARATION_WINDOW):
-            return True
-        if not apart and len(force) % SEPARATION_WINDOW == 0 and disconnected(sim, bottom, top):
-            apart.append(len(force))
-        return bool(apart) and len(force) - apart[0] >= tail
+        n = len(force)
+        elapsed = max((sim.step_count - start) * sim.dt, 1e-300)
+        span = window or max(SEPARATION_WINDOW, int(np.ceil(WINDOW_TRANSITS * transit * n / elapsed)))
+        if not apart and n % SEPARATION_WINDOW == 0 and disconnected(sim, bottom, top):
+            apart.append(n)
+        paid = -sim.ledger[BANK] <= BANK_TOLERANCE * sim.ledger[D_FRAC]
+        return paid and ((bool(apart) and n - apart[0] >= span)
+                         or force_dropped(force, SEPARATION_FRACTION, span))
     return stop
+
+
+def to_separation(sim, top, velocity: float, wf: float, samples_per_wf: float = SAMPLES_PER_WF) -> dict:
+    """displacement_run of `top` at `velocity` to complete separation, else to MAX_OPENING w_f."""
+    loading = Loading(velocity, MAX_OPENING * wf, samples=int(samples_per_wf * MAX_OPENING))
+    return displacement_run(sim, top, loading, stop=separation(sim, top))
 
 
 def softening_dissipation(bonds) -> np.ndarray:
@@ -178,7 +200,7 @@ def measure(radius: float, model: str, velocity: float = VELOCITY, *, specimen: 
     sim, top = notched_tension(radius, model, specimen=specimen, material=material, seed=seed,
                                local_damping=local_damping)
     wf = 2.0 * material.fracture_energy / material.tensile_strength
-    run = displacement_run(sim, top, Loading(velocity, MAX_OPENING * wf, samples=2000), stop=separation(sim, top))
+    run = to_separation(sim, top, velocity, wf)
     e = run["energy"]
     brk = sim.breaks()
     a_b = float(brk.area.sum())

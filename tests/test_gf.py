@@ -121,7 +121,7 @@ def test_synthetic_back_analysis_on_the_same_packing_recovers_gf():
     trapezoid, fit, root) on a small scene: experiment G_f = 60 on the trials' packing, so
     that only the method's own error remains (another packing adds its scatter, see
     docs/results.md)."""
-    curve = synthetic_experiment(partial(scene, seed=1, **SMALL), 60.0, 0.05, samples=500)
+    curve = synthetic_experiment(partial(scene, seed=1, **SMALL), 60.0, 0.05, samples_per_wf=500 / 12)
     res = back_analyse(curve, partial(scene, seed=1, **SMALL), 0.05, [30.0, 45.0, 70.0, 120.0], degree=2,
                        workers=1)
     assert res["fit"].gf == pytest.approx(60.0, rel=0.05)

@@ -39,9 +39,24 @@ def test_disconnected_sees_the_last_intact_path():
     cross = mid & ((y[sim.bonds.i] - 0.5) * (y[sim.bonds.j] - 0.5) < 0)
     sim.bonds.state[cross] = 1
     assert disconnected(sim, bottom, top)
-    stop = separation(sim, top, tail=3)
-    assert not stop([1.0] * 9) and not stop([1.0] * 10)  # apart at sample 10, tail not yet over
+    stop = separation(sim, top, window=3)
+    assert not stop([1.0] * 9) and not stop([1.0] * 10)  # apart at sample 10, window not yet over
     assert stop([1.0] * 13)
+
+
+def test_separation_averages_the_ringing_and_waits_for_the_bank():
+    """Undamped, the halves ring about the force still carried: the mean decides. The
+    correction's bank must be paid (to BANK_TOLERANCE of D_frac) before the run ends."""
+    from dem.layout import BANK, D_FRAC
+
+    sim, top = notched_tension(0.08, "correction")
+    ringing = [1.0] + [0.005 + 0.15 * np.sin(2 * np.pi * k / 7) for k in range(140)]  # 20 periods
+    assert not separation(sim, top, window=70)(ringing[:60])  # the window reaches the peak
+    sim.ledger[D_FRAC], sim.ledger[BANK] = 100.0, -1.0
+    assert not separation(sim, top, window=70)(ringing)
+    sim.ledger[BANK] = -0.05
+    assert separation(sim, top, window=70)(ringing)
+    assert not separation(sim, top, window=70)([1.0] + [0.03 + x for x in ringing[1:]])  # 3.5 % carried
 
 
 def test_copies_are_independent_and_thin():
@@ -71,6 +86,7 @@ def test_correction_pays_its_bank_when_the_specimen_stores_enough():
     """Default specimen (ligament 9 l_ch, H = 6 l_ch), coarsest radius: the elastic energy at
     the peak is about G_f A_b, the released kinetic energy pays the bank (docs/results.md)."""
     row = measure(0.08, "correction")
+    assert row["separated"] and row["bank"] == pytest.approx(0.0, abs=1e-3 * row["fracture_dissipation"])
     assert row["stored_over_owed"] > 0.5
     assert row["dfrac_per_area"] == pytest.approx(MATERIAL.fracture_energy, rel=1e-6)
     assert row["paid_per_area"] == pytest.approx(MATERIAL.fracture_energy, rel=0.02)
