@@ -322,9 +322,9 @@ def pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag, measure=True):
 @njit(**FAST)
 def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag):
     """Settle this step's breaks (dem.fracture.correct_breaks: with the correction on, or
-    a softening bond's separation) and drain the bank (correction on), then integrate the DOFs (BC = (free_minv, bk, bp, fixed, vpres, fext, fb_prev,
-    dx_prev), see boundary_dofs) and clear the released forces of the bonds broken in
-    this step."""
+    a softening bond's separation) and drain the bank (correction on), then integrate the
+    DOFs (BC = (free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev), see
+    boundary_dofs) and clear the released forces of the bonds broken in this step."""
     q, v, f, fr, m = P
     free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
     release_consistency(k0, EV[0], EV[1], EV[2], v, fixed, dt, B[0], B[1], ledger)
