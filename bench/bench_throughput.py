@@ -8,8 +8,9 @@ load) and times `--steps` steps of Simulation.run. Reported: median (min ... max
 seconds/step, bond-updates/s = bonds x steps / s, particle-steps/s = N x steps / s, and
 the 1/5/15-min load average before each run (the machine is shared).
 
-Profile (--profile, default on): the kernels of one step timed apart on copies of the
-arrays of Simulation.kernel_args(), each in a compiled loop (no Python between calls):
+Profile (--profile, default on): the kernels of one step timed in interleaved rounds
+(_interleaved) on fresh copies of the arrays of Simulation.kernel_args(), each in a
+compiled loop (no Python between calls):
   pair_step = zero forces + bond_forces + contact_forces (CPU time, process_time); update_step = integrate (+
   fracture bookkeeping, idle here); advance = the whole step as Simulation.run calls it;
 plus the contact search (Simulation.rebuild_contacts: cell list + filtering) times the
@@ -125,51 +126,73 @@ def _copy(t):
     return tuple(a.copy() if isinstance(a, np.ndarray) else a for a in t)
 
 
-def _best(f, *args, repeats=5):
-    """Minimum CPU time (process_time) of f(*args) over repeats, after one warm-up call.
-    CPU time, not wall time: on the shared machine a contended run's wall time counts the
-    other jobs' slices too."""
-    f(*args)
-    ts = []
-    for _ in range(repeats):
-        t0 = time.process_time()
-        f(*args)
-        ts.append(time.process_time() - t0)
-    return min(ts)
+def _interleaved(parts: dict, rounds: int = 5) -> dict:
+    """Minimum CPU time (process_time) of each part over `rounds` rounds, the parts called
+    in turn within a round, each call on fresh arguments (parts[name] = (f, make_args)),
+    after one warm-up call each. Interleaved, because the machine's speed drifts by up to
+    2x within minutes: parts timed minutes apart cannot be subtracted. CPU time, not wall
+    time: on the shared machine a contended run's wall time counts the other jobs' slices
+    too. Fresh arguments, because a kernel run under frozen forces or velocities moves,
+    strains and breaks its copies."""
+    for f, make in parts.values():
+        f(*make())
+    best = dict.fromkeys(parts, np.inf)
+    for _ in range(rounds):
+        for name, (f, make) in parts.items():
+            args = make()
+            t0 = time.process_time()
+            f(*args)
+            best[name] = min(best[name], time.process_time() - t0)
+    return best
 
 
-def profile(sim, steps: int) -> dict:
-    """Seconds per step of each kernel, on copies of the simulation's arrays."""
-    P, BC, B, C, FR, EV = sim.kernel_args()
-    P, BC, B, C, EV = _copy(P), _copy(BC), _copy(B), _copy(C), _copy(EV)
-    FR = _copy(FR)
-    ledger, diag = sim.ledger.copy(), sim.diag.copy()
+def profile(sim, steps: int, rounds: int = 5) -> dict:
+    """Seconds per step of each kernel, on fresh copies of the simulation's arrays."""
     dt, mu, step = sim.dt, sim.material.mu, sim.step_count
-    out = {}
-    out["pair_step"] = _best(_loop_pair_step, steps, step, dt, P, B, C, FR, mu, EV, ledger, diag) / steps
-    out["bond_forces"] = _best(_loop_bonds, steps, step, dt, P, B, FR, mu, EV, ledger, diag) / steps
-    q, v, f = P[0], P[1], P[2]
-    bi, bj, L0, ratio, area, kn, ks, us, state, f_t, f_c, tan_phi = B[:12]
-    out["lean_bonds"] = _best(_lean_bonds, steps, q, v, f, bi, bj, L0, ratio, kn, ks, us, dt, False,
-                              f_t, f_c, tan_phi) / steps
-    out["lean_bonds_checked"] = _best(_lean_bonds, steps, q, v, f, bi, bj, L0, ratio, kn, ks, us, dt, True,
-                                      f_t, f_c, tan_phi) / steps
-    out["contact_forces"] = _best(_loop_contacts, steps, dt, P, C, mu, ledger, diag) / steps
-    # integration moves the copies under frozen forces: harmless for timing
-    out["update_step"] = _best(_loop_update, steps, int(EV[2][0]), dt, P, BC, B, FR, EV, ledger, diag) / steps
-    out["integrate"] = _best(_loop_integrate, steps, dt, P, BC, ledger, diag) / steps
-    # the whole compiled step (dem.kernels.advance) as Simulation._advance calls it, on a copy
-    # of the simulation whose drift limit is off: one kernel call per timing, no rebuilds
-    twin = copy.deepcopy(sim)
-    twin.skin = np.inf
-    out["advance"] = _best(twin._advance, steps) / steps
-    # contact search: one rebuild (cell list + bond filter + history carry-over)
-    s = sim
-    saved = (dict(s.contact_arrays), s.q_ref.copy(), s.rebuilds, s.diag.copy())
-    out["rebuild_contacts_once"] = _best(s.rebuild_contacts)
-    s.contact_arrays, s.rebuilds = saved[0], saved[2]
-    s.q_ref[:], s.diag[:] = saved[1], saved[3]
-    return out
+    k0 = int(sim.ev_count[0])
+
+    def arrays():
+        P, BC, B, C, FR, EV = (_copy(t) for t in sim.kernel_args())
+        return P, BC, B, C, FR, EV, sim.ledger.copy(), sim.diag.copy()
+
+    def lean(check):
+        def make():
+            P, BC, B, C, FR, EV, ledger, diag = arrays()
+            bi, bj, L0, ratio, area, kn, ks, us, state, f_t, f_c, tan_phi = B[:12]
+            return (steps, P[0], P[1], P[2], bi, bj, L0, ratio, kn, ks, us, dt, check, f_t, f_c, tan_phi)
+        return make
+
+    def twin():
+        # the whole compiled step (dem.kernels.advance) as Simulation._advance calls it, on a
+        # copy of the simulation whose drift limit is off: one kernel call, no rebuilds
+        t = copy.deepcopy(sim)
+        t.skin = np.inf
+        return (t,)
+
+    def rebuild():
+        # contact search: one rebuild (cell list + bond filter + history carry-over)
+        return (copy.deepcopy(sim),)
+
+    def fresh(pick):
+        return lambda: pick(*arrays())
+
+    parts = {
+        "pair_step": (_loop_pair_step, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, step, dt, P, B, C, FR,
+                                                                                         mu, EV, L, D))),
+        "bond_forces": (_loop_bonds, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, step, dt, P, B, FR, mu,
+                                                                                       EV, L, D))),
+        "lean_bonds": (_lean_bonds, lean(False)),
+        "lean_bonds_checked": (_lean_bonds, lean(True)),
+        "contact_forces": (_loop_contacts, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, dt, P, C, mu, L,
+                                                                                             D))),
+        "update_step": (_loop_update, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, k0, dt, P, BC, B, FR,
+                                                                                        EV, L, D))),
+        "integrate": (_loop_integrate, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, dt, P, BC, L, D))),
+        "advance": (lambda t: t._advance(steps), twin),
+        "rebuild_contacts_once": (lambda t: t.rebuild_contacts(), rebuild),
+    }
+    best = _interleaved(parts, rounds)
+    return {k: (v if k == "rebuild_contacts_once" else v / steps) for k, v in best.items()}
 
 
 def timed_run(pack, steps: int) -> dict:
@@ -237,7 +260,8 @@ def main(argv=None):
         whole = cmed
         rb = prof["rebuild_contacts_once"] * runs[-1]["rebuilds"] / args.steps
         print(f"\nProfile (load {load()}): CPU time of each kernel in a compiled loop of {args.steps} calls, "
-              "best of 5, on copies of the arrays; shares of the median CPU time per step\n")
+              "best of 5 interleaved rounds, on fresh copies of the arrays; shares of the median CPU time "
+              "per step\n")
         print("| part | CPU µs/step | share | ns per item |")
         print("|---|---|---|---|")
         zero = prof["pair_step"] - prof["bond_forces"] - prof["contact_forces"]
@@ -246,7 +270,7 @@ def main(argv=None):
                  nb, "bond"),
                 ("  what-if: same + tensile / Mohr-Coulomb test", prof["lean_bonds_checked"], nb, "bond"),
                 ("contact_forces (unbonded candidates)", prof["contact_forces"], nc, "contact"),
-                ("zeroing f and call overhead (pair_step - bonds - contacts)", zero, sim.n, "particle"),
+                ("zeroing f (pair_step - bonds - contacts)", zero, sim.n, "particle"),
                 ("= pair_step", prof["pair_step"], nb, "bond"),
                 ("integrate (leapfrog, damping, KE, boundary work)", prof["integrate"], sim.n, "particle"),
                 ("= update_step (integrate + idle fracture bookkeeping)", prof["update_step"], sim.n, "particle"),
