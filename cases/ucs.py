@@ -27,7 +27,8 @@ import numpy as np
 from tqdm import tqdm
 
 from brittle import checks
-from brittle.atomic import write_json
+from brittle.atomic import write_json, write_text
+from calibration.gf import run_all
 from coupling.output import VtkSeries, write_csv
 from coupling.platens import PlatenSpec
 from coupling.scene import Pressure, Scene, Velocity
@@ -320,6 +321,56 @@ def write_outputs(out: Path, run, rows, p1, res, box):
     write_json(out / "ucs.json", res)
 
 
+SEED_COLUMNS = ("seed", "peak_stress", "strain_at_peak", "report_strain", "fracture_degree", "band_angle_deg",
+                "angle_to_mohr_coulomb_deg", "energy_residual")
+
+
+def _ucs_case(case: dict) -> dict:
+    """One run of an ensemble (module level: picklable for the process pool)."""
+    r = run_ucs(progress=False, **case)
+    return {k: r[k] for k in SEED_COLUMNS + ("strain_rate", "wall_time")}
+
+
+def ensemble(seeds, *, strain_rate=STRAIN_RATE, check_rate=False, workers=1, out=None, **kw) -> dict:
+    """run_ucs on every packing seed (files of each under out/seed_S), and with check_rate
+    again at half the rate, through calibration.gf.run_all. Returns the per-seed rows and
+    over the seeds: mean and standard deviation of the peak, the seeds whose band lies within
+    10 deg of Mohr-Coulomb, the mean D at P1; with check_rate each seed's peak change and the
+    change of the mean peak (the quasi-static check over packings)."""
+    seeds = [int(s) for s in seeds]
+    if not seeds or len(set(seeds)) != len(seeds):
+        raise checks.InputError(f"seeds={seeds!r}: give distinct packing seeds")
+    rates = (strain_rate, 0.5 * strain_rate) if check_rate else (strain_rate,)
+    cases = [dict(kw, seed=s, strain_rate=r, out=(Path(out) / f"seed_{s}") if out and r == strain_rate else None)
+             for r in rates for s in seeds]
+    runs = run_all(_ucs_case, cases, workers, weights=[1.0 / c["strain_rate"] for c in cases], desc="ucs seeds")
+    rows = runs[:len(seeds)]
+    peaks = np.array([r["peak_stress"] for r in rows])
+    res = {"seeds": seeds, "strain_rate": strain_rate, "rows": rows,
+           "peak_stress_mean": float(peaks.mean()), "peak_stress_sd": float(peaks.std(ddof=1)) if len(seeds) > 1 else 0.0,
+           "band_within_10_deg": int(sum(r["angle_to_mohr_coulomb_deg"] is not None
+                                         and r["angle_to_mohr_coulomb_deg"] <= 10.0 for r in rows)),
+           "fracture_degree_mean": float(np.mean([r["fracture_degree"] for r in rows])),
+           "wall_time": float(sum(r["wall_time"] for r in runs))}
+    if check_rate:
+        half = np.array([r["peak_stress"] for r in runs[len(seeds):]])
+        change = half / peaks - 1.0
+        res["rate_check"] = {"strain_rate": 0.5 * strain_rate, "peak_stress": half.tolist(),
+                             "peak_change": change.tolist(), "within_2_percent": int(np.sum(abs(change) < 0.02)),
+                             "mean_peak_change": float(half.mean() / peaks.mean() - 1.0)}
+    if out:
+        lines = ["| " + " | ".join(SEED_COLUMNS) + (" | peak at half the rate | change |" if check_rate else " |"),
+                 "|" + "---|" * (len(SEED_COLUMNS) + (2 if check_rate else 0))]
+        for k, r in enumerate(rows):
+            extra = (f" | {res['rate_check']['peak_stress'][k]:.6g} | {100 * res['rate_check']['peak_change'][k]:+.2f} %"
+                     if check_rate else "")
+            lines.append("| " + " | ".join(f"{r[c]:.6g}" if isinstance(r[c], float) else str(r[c])
+                                           for c in SEED_COLUMNS) + extra + " |")
+        write_text(Path(out) / "ensemble.md", "\n".join(lines) + "\n")
+        write_json(Path(out) / "ensemble.json", res)
+    return res
+
+
 def add_parser(sub):
     p = sub.add_parser("ucs", help="uniaxial compression with fracture statistics (paper section 5)")
     p.add_argument("--platens", choices=("none", "steel"), default="none",
@@ -330,6 +381,10 @@ def add_parser(sub):
     p.add_argument("--local-damping", type=float, default=0.7, help="Cundall coefficient (default %(default)g)")
     p.add_argument("--platen-friction", type=float, default=0.3, help="steel platens: interface mu")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--seeds", type=int, nargs="+",
+                   help="an ensemble of packing seeds instead of --seed: per-seed table and statistics "
+                        "(out/ensemble.md, .json; each seed's files in out/seed_S)")
+    p.add_argument("--workers", type=int, default=1, help="processes for --seeds (default %(default)d)")
     p.add_argument("--top", choices=("free", "held"), default="free",
                    help="without platens: the driven top discs free in x (default) or held in x (a rough end)")
     p.add_argument("--records", type=int, default=600, help="records over the strain range (default %(default)d)")
@@ -346,6 +401,17 @@ def run(args) -> dict:
     kw = dict(particles=args.particles, platens=args.platens, strain_limit=args.strain_limit, seed=args.seed,
               local_damping=args.local_damping, platen_friction=args.platen_friction, top=args.top,
               records=args.records, hold=args.hold)
+    if args.seeds:
+        kw.pop("seed")
+        res = ensemble(args.seeds, strain_rate=args.strain_rate, check_rate=args.check_rate, workers=args.workers,
+                       out=args.out, **kw)
+        if not args.json:
+            for k in ("seeds", "peak_stress_mean", "peak_stress_sd", "band_within_10_deg", "fracture_degree_mean"):
+                print(f"{k:24s} {res[k]}")
+            if args.check_rate:
+                print(f"{'peak change per seed':24s} {res['rate_check']['peak_change']}")
+                print(f"{'change of the mean peak':24s} {res['rate_check']['mean_peak_change']}")
+        return res
     res = run_ucs(strain_rate=args.strain_rate, out=args.out, **kw)
     if args.check_rate:
         half = run_ucs(strain_rate=0.5 * args.strain_rate, **kw)

@@ -64,3 +64,32 @@ def test_hold_stops_the_top_until_calm_and_resumes(platens):
     assert run.top_velocity == v < 0.0
     run.run(check)
     assert probe.strain() > strain  # loading again
+
+
+def test_ensemble_statistics_and_rate_check_over_seeds(tmp_path):
+    """brittle ucs --seeds: one row per seed as a single run gives it, their statistics, and
+    the quasi-static check per seed and of the mean peak; refused for repeated seeds."""
+    import json
+
+    import numpy as np
+
+    from brittle.checks import InputError
+    from cases.ucs import ensemble
+
+    kw = dict(particles=300, strain_rate=0.4, records=200)
+    e = ensemble([1, 2], check_rate=True, out=tmp_path, **kw)
+    single = run_ucs(seed=2, progress=False, **kw)
+    assert [r["seed"] for r in e["rows"]] == [1, 2]
+    assert e["rows"][1]["peak_stress"] == single["peak_stress"]  # the same run, bit for bit
+    peaks = np.array([r["peak_stress"] for r in e["rows"]])
+    assert e["peak_stress_mean"] == pytest.approx(peaks.mean(), rel=1e-15)
+    assert e["peak_stress_sd"] == pytest.approx(peaks.std(ddof=1), rel=1e-12)
+    rc = e["rate_check"]
+    half = np.array(rc["peak_stress"])
+    assert rc["strain_rate"] == 0.2
+    assert rc["peak_change"] == pytest.approx((half / peaks - 1).tolist(), rel=1e-12)
+    assert rc["mean_peak_change"] == pytest.approx(half.mean() / peaks.mean() - 1, rel=1e-12)
+    assert json.loads((tmp_path / "ensemble.json").read_text())["seeds"] == [1, 2]
+    assert (tmp_path / "seed_1" / "ucs.json").exists() and (tmp_path / "ensemble.md").read_text().count("\n") == 4
+    with pytest.raises(InputError, match="distinct"):
+        ensemble([1, 1], **kw)
