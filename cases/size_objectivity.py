@@ -206,6 +206,7 @@ def measure(radius: float, model: str, velocity: float = VELOCITY, *, specimen: 
     a_b = float(brk.area.sum())
     lig = specimen.ligament * material.thickness
     u_end = e["bond_energy"] + e["contact_energy"]
+    u_peak = float(np.max(run["bond_energy"] + run["contact_energy"]))  # the largest elastic energy of the run
     soft = softening_dissipation(sim.bonds) if model == "softening" else np.zeros(sim.bonds.n)
     separated, sheared = brk.bond[brk.mode == BROKEN_TENSILE], brk.bond[brk.mode == BROKEN_SHEAR]
     intact = sim.bonds.state == 0
@@ -231,9 +232,8 @@ def measure(radius: float, model: str, velocity: float = VELOCITY, *, specimen: 
         "softened_intact": int(np.count_nonzero(intact & (sim.bonds.w > 0))),
         "work_of_fracture": (e["boundary_work"] - u_end) / lig,
         "work_per_broken_area": (e["boundary_work"] - u_end) / a_b if a_b else float("nan"),
-        "peak_elastic": float(np.max(run["bond_energy"] + run["contact_energy"])),
-        "stored_over_owed": (float(np.max(run["bond_energy"] + run["contact_energy"]))
-                             / (material.fracture_energy * a_b) if a_b else float("nan")),
+        "peak_elastic": u_peak,
+        "stored_over_owed": u_peak / (material.fracture_energy * a_b) if a_b else float("nan"),
         "elastic_left": u_end, "damping_share": e["damping_dissipation"] / e["boundary_work"],
         **{k: e[k] for k in e}, "wall": time.perf_counter() - t0,
         "curve": {k: run[k] for k in ("displacement", "force", "boundary_work")},

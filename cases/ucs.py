@@ -68,7 +68,7 @@ def energy_alpha(pack, material: Material) -> float:
     frictionless rigid platen leaves exact for the continuum (uniform stress)."""
     run = Scene(pack, material, platens=PlatenSpec(model="rigid"), loading=Pressure(1e6), contacts=False).build()
     s = run.solve_static()
-    H = (pack.y + pack.r).max() - (pack.y - pack.r).min()
+    H = pack.extent[3] - pack.extent[1]
     return s["energy_dem"] / analytic_energy(1e6, pack.width, H, material.E, material.nu, material.thickness)
 
 
@@ -82,7 +82,7 @@ def build(pack, material, *, platens="none", strain_rate=STRAIN_RATE, ramp_fract
     if top != "free" and platens != "none":
         raise checks.InputError(f"top={top!r} applies to the particle supports only, allowed with platens='none'; "
                                 "with steel platens the top end is set by platen_friction")
-    H = (pack.y + pack.r).max() - (pack.y - pack.r).min()
+    H = pack.extent[3] - pack.extent[1]
     v = checks.positive("strain_rate", strain_rate) * H
     kw = dict(calibration=alpha, local_damping=local_damping, safety=safety, contacts=True, skin=skin)
     probe = Scene(pack, material, platens=None, loading=Velocity(-v), **kw).build()
@@ -102,7 +102,7 @@ class Probe:
     def __init__(self, run):
         p = run.packing
         self.run = run
-        self.H = (p.y + p.r).max() - (p.y - p.r).min()
+        self.H = p.extent[3] - p.extent[1]
         self.W = p.width
         tol = 2 * p.r.mean()
         self.left = np.flatnonzero(p.x - p.r < (p.x - p.r).min() + tol)
@@ -186,7 +186,7 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
                 local_damping=local_damping, platen_friction=platen_friction, safety=safety, skin=skin,
                 platen_model=platen_model, top=top)
     probe = Probe(run)
-    box = ((pack.x - pack.r).min(), (pack.y - pack.r).min(), (pack.x + pack.r).max(), (pack.y + pack.r).max())
+    box = pack.extent
     total_steps = int(strain_limit / strain_rate / run.dt) + run.ramp_steps  # steps with the top moving
     every = max(1, total_steps // checks.positive_int("records", records))
     check = min(every, wave_transit_steps(run, pack.width))
@@ -444,7 +444,7 @@ def analyse(out, seed=1, particles=UCS_PARTICLES, widths=(1, 2, 4, 8, 16)) -> di
     out = Path(out)
     pack = ucs_pack(particles, seed)
     bonds = install_bonds(pack.x, pack.y, pack.r, pack.default_gap, UCS_MATERIAL.thickness)
-    box = ((pack.x - pack.r).min(), (pack.y - pack.r).min(), (pack.x + pack.r).max(), (pack.y + pack.r).max())
+    box = pack.extent
     with open(out / "breaks_all.csv") as f:
         rows = list(csv.DictReader(f))
     br = {k: np.array([float(r[k]) for r in rows]) for k in ("bond", "step", "mode", "x", "y", "area")}

@@ -166,7 +166,7 @@ class CoupledRun:
         p, sim = self.packing, self.dem
         b = sim.bonds
         held = np.bincount(np.concatenate([b.i, b.j]), minlength=p.n) >= 2
-        lo, hi = (p.y - p.r).min(), (p.y + p.r).max()
+        _, lo, _, hi = p.extent
         bottom = np.flatnonzero((p.y - p.r <= lo + gap) & held)
         top = np.flatnonzero((p.y + p.r >= hi - gap) & held)
         if bottom.size == 0 or top.size == 0:
@@ -185,7 +185,7 @@ class CoupledRun:
     def _platens(self, spec: PlatenSpec, gap):
         p, mat = self.packing, self.scene.material
         n_el = spec.elements_along_width or max(10, int(round(p.width / (4.0 * p.r.mean()))))
-        lo, hi = self.scene.faces or ((p.y - p.r).min(), (p.y + p.r).max())
+        lo, hi = self.scene.faces or p.extent[1::2]
         if not lo < hi:
             raise checks.InputError(f"faces={self.scene.faces!r}: the bottom face must lie below the top face")
         self.pl = build_platens(spec, p.width, lo, hi, mat.thickness, load=self.load, n_el=n_el)

@@ -57,6 +57,12 @@ class Packing:
         """φ = Σπr² / (W·H)."""
         return float(np.pi * np.sum(self.r**2) / (self.width * self.height))
 
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """(x0, y0, x1, y1): the box the discs themselves span, min/max of x ∓ r, y ∓ r."""
+        x, y, r = self.x, self.y, self.r
+        return (float((x - r).min()), float((y - r).min()), float((x + r).max()), float((y + r).max()))
+
     def radius_stats(self) -> dict:
         """Minimum, maximum, mean and (population) standard deviation of the radii."""
         r = self.r
