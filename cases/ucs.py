@@ -380,6 +380,8 @@ def add_parser(sub):
     p.add_argument("--strain-limit", type=float, default=1.2e-3, help="stop at this axial strain")
     p.add_argument("--local-damping", type=float, default=0.7, help="Cundall coefficient (default %(default)g)")
     p.add_argument("--platen-friction", type=float, default=0.3, help="steel platens: interface mu")
+    p.add_argument("--safety", type=float, default=0.8,
+                   help="time step as a fraction of the critical one, in (0, 1] (default %(default)g)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--seeds", type=int, nargs="+",
                    help="an ensemble of packing seeds instead of --seed: per-seed table and statistics "
@@ -400,7 +402,7 @@ def add_parser(sub):
 def run(args) -> dict:
     kw = dict(particles=args.particles, platens=args.platens, strain_limit=args.strain_limit, seed=args.seed,
               local_damping=args.local_damping, platen_friction=args.platen_friction, top=args.top,
-              records=args.records, hold=args.hold)
+              records=args.records, hold=args.hold, safety=args.safety)
     if args.seeds:
         kw.pop("seed")
         res = ensemble(args.seeds, strain_rate=args.strain_rate, check_rate=args.check_rate, workers=args.workers,

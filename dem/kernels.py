@@ -116,10 +116,10 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
         s = us[b] + dus
         if state[b] == 0:
             fs = ks[b] * s
-            a = area[b]
             mode = 0
             kink = 0.0
             if model == SOFTENING and gf[b] > 0.0:
+                a = area[b]  # loaded here only: the brittle path streams one array fewer
                 fn, w_new, dissipated, separated = softening_update(dn, w[b], kn[b], a, f_t[b] / a, gf[b])
                 ledger[D_FRAC] += dissipated
                 if separated:

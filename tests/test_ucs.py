@@ -26,6 +26,14 @@ def test_top_held_needs_the_particle_supports():
         build(ucs_pack(200), UCS_MATERIAL, platens="steel", top="held")
 
 
+@pytest.mark.parametrize("safety", ["0", "1.5", "nan"])
+def test_cli_refuses_a_time_step_safety_outside_0_1(safety, tmp_path, capsys):
+    from cases import cli
+
+    assert cli.main(["ucs", "--particles", "200", "--safety", safety, "--out", str(tmp_path)]) == 2
+    assert f"safety={float(safety)}" in capsys.readouterr().err
+
+
 def test_analyse_bisects_p1_to_the_break(tmp_path):
     from cases.ucs import analyse
 
