@@ -321,51 +321,97 @@ def write_outputs(out: Path, run, rows, p1, res, box):
     write_json(out / "ucs.json", res)
 
 
-SEED_COLUMNS = ("seed", "peak_stress", "strain_at_peak", "report_strain", "fracture_degree", "band_angle_deg",
-                "angle_to_mohr_coulomb_deg", "energy_residual")
+SEED_COLUMNS = ("seed", "replica", "safety", "peak_stress", "strain_at_peak", "report_strain", "fracture_degree",
+                "band_angle_deg", "angle_to_mohr_coulomb_deg", "energy_residual")
+# replica k of a packing runs at the time-step fraction safety (1 - REPLICA_STEP k): an
+# immaterial change (the leapfrog's error moves by ~1e-3 of itself) that samples where a
+# chaotic break cascade goes (docs/results.md, "Replicas")
+REPLICA_STEP = 5e-4
+MAX_REPLICAS = 100
+
+
+def replica_safety(safety: float, k: int) -> float:
+    """Time-step fraction of replica k: safety (1 - REPLICA_STEP k), rounded to 12 decimals
+    so that replica 1 of 0.8 is the 0.7996 a user would type."""
+    return round(safety * (1.0 - REPLICA_STEP * k), 12)
 
 
 def _ucs_case(case: dict) -> dict:
     """One run of an ensemble (module level: picklable for the process pool)."""
+    case = dict(case)
+    replica = case.pop("replica")
     r = run_ucs(progress=False, **case)
-    return {k: r[k] for k in SEED_COLUMNS + ("strain_rate", "wall_time")}
+    return {"replica": replica, "safety": case["safety"],
+            **{k: r[k] for k in SEED_COLUMNS[3:] + ("seed", "strain_rate", "wall_time")}}
 
 
-def ensemble(seeds, *, strain_rate=STRAIN_RATE, check_rate=False, workers=1, out=None, **kw) -> dict:
-    """run_ucs on every packing seed (files of each under out/seed_S), and with check_rate
-    again at half the rate, through calibration.gf.run_all. Returns the per-seed rows and
-    over the seeds: mean and standard deviation of the peak, the seeds whose band lies within
-    10 deg of Mohr-Coulomb, the mean D at P1; with check_rate each seed's peak change and the
-    change of the mean peak (the quasi-static check over packings)."""
+def _mean_se(x) -> tuple[float, float | None]:
+    """Mean and its standard error s/sqrt(n) (None for one value)."""
+    x = np.asarray(x, float)
+    return float(x.mean()), (float(x.std(ddof=1) / math.sqrt(x.size)) if x.size > 1 else None)
+
+
+def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, workers=1, out=None, safety=0.8,
+             **kw) -> dict:
+    """run_ucs on every packing seed and `replicas` replicas of each (replica_safety; files of
+    replica 0 under out/seed_S), with check_rate again at half the rate, through
+    calibration.gf.run_all. Returns the rows (one per run) and per seed the mean peak over
+    its replicas and its standard error; over all runs: the mean and standard deviation of
+    the peak, the runs whose band lies within 10 deg of Mohr-Coulomb, the mean D at P1; with
+    check_rate, per seed the change of the replica-mean peak at half the rate (with its
+    standard error, from both rates' scatter) and the change of the mean peak over all runs
+    (the quasi-static check of a packing's expected peak and over packings)."""
     seeds = [int(s) for s in seeds]
     if not seeds or len(set(seeds)) != len(seeds):
         raise checks.InputError(f"seeds={seeds!r}: give distinct packing seeds")
+    replicas = checks.positive_int("replicas", replicas)
+    if replicas > MAX_REPLICAS:
+        raise checks.InputError(f"replicas={replicas} is above the allowed {MAX_REPLICAS}")
+    checks.in_range("safety", safety, 0.0, 1.0, lo_open=True)
     rates = (strain_rate, 0.5 * strain_rate) if check_rate else (strain_rate,)
-    cases = [dict(kw, seed=s, strain_rate=r, out=(Path(out) / f"seed_{s}") if out and r == strain_rate else None)
-             for r in rates for s in seeds]
-    runs = run_all(_ucs_case, cases, workers, weights=[1.0 / c["strain_rate"] for c in cases], desc="ucs seeds")
-    rows = runs[:len(seeds)]
+    cases = [dict(kw, seed=s, replica=k, safety=replica_safety(safety, k), strain_rate=r,
+                  out=(Path(out) / f"seed_{s}") if out and r == strain_rate and k == 0 else None)
+             for r in rates for s in seeds for k in range(replicas)]
+    runs = run_all(_ucs_case, cases, workers, weights=[1.0 / c["strain_rate"] for c in cases], desc="ucs runs")
+    n = len(seeds) * replicas
+    rows = runs[:n]
     peaks = np.array([r["peak_stress"] for r in rows])
-    res = {"seeds": seeds, "strain_rate": strain_rate, "rows": rows,
-           "peak_stress_mean": float(peaks.mean()), "peak_stress_sd": float(peaks.std(ddof=1)) if len(seeds) > 1 else 0.0,
+    by_seed = peaks.reshape(len(seeds), replicas)
+    res = {"seeds": seeds, "replicas": replicas, "strain_rate": strain_rate, "rows": rows,
+           "per_seed": [dict(zip(("seed", "peak_stress_mean", "peak_stress_se"), (s, *_mean_se(p))))
+                        for s, p in zip(seeds, by_seed)],
+           "peak_stress_mean": float(peaks.mean()), "peak_stress_sd": float(peaks.std(ddof=1)) if n > 1 else 0.0,
            "band_within_10_deg": int(sum(r["angle_to_mohr_coulomb_deg"] is not None
                                          and r["angle_to_mohr_coulomb_deg"] <= 10.0 for r in rows)),
            "fracture_degree_mean": float(np.mean([r["fracture_degree"] for r in rows])),
            "wall_time": float(sum(r["wall_time"] for r in runs))}
     if check_rate:
-        half = np.array([r["peak_stress"] for r in runs[len(seeds):]])
-        change = half / peaks - 1.0
+        half = np.array([r["peak_stress"] for r in runs[n:]])
+        half_by_seed = half.reshape(len(seeds), replicas)
+        change, se = [], []
+        for a, b in zip(by_seed, half_by_seed):
+            (ma, sa), (mb, sb) = _mean_se(a), _mean_se(b)
+            change.append(mb / ma - 1.0)
+            se.append(mb / ma * math.hypot(sa / ma, sb / mb) if sa is not None else None)
         res["rate_check"] = {"strain_rate": 0.5 * strain_rate, "peak_stress": half.tolist(),
-                             "peak_change": change.tolist(), "within_2_percent": int(np.sum(abs(change) < 0.02)),
+                             "peak_change": change, "peak_change_se": se,
+                             "within_2_percent": int(np.sum(np.abs(change) < 0.02)),
                              "mean_peak_change": float(half.mean() / peaks.mean() - 1.0)}
     if out:
-        lines = ["| " + " | ".join(SEED_COLUMNS) + (" | peak at half the rate | change |" if check_rate else " |"),
-                 "|" + "---|" * (len(SEED_COLUMNS) + (2 if check_rate else 0))]
+        head = SEED_COLUMNS + (("peak at half the rate",) if check_rate else ())
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for k, r in enumerate(rows):
-            extra = (f" | {res['rate_check']['peak_stress'][k]:.6g} | {100 * res['rate_check']['peak_change'][k]:+.2f} %"
-                     if check_rate else "")
-            lines.append("| " + " | ".join(f"{r[c]:.6g}" if isinstance(r[c], float) else str(r[c])
-                                           for c in SEED_COLUMNS) + extra + " |")
+            cells = [f"{r[c]:.6g}" if isinstance(r[c], float) else str(r[c]) for c in SEED_COLUMNS]
+            lines.append("| " + " | ".join(cells + ([f"{half[k]:.6g}"] if check_rate else [])) + " |")
+        lines += ["", "| seed | mean peak | its s.e. |" + (" change at half the rate | its s.e. |" if check_rate else ""),
+                  "|---|---|---|" + ("---|---|" if check_rate else "")]
+        for k, p in enumerate(res["per_seed"]):
+            se_p = f"{p['peak_stress_se']:.3g}" if p["peak_stress_se"] is not None else "-"
+            extra = ""
+            if check_rate:
+                c, e = res["rate_check"]["peak_change"][k], res["rate_check"]["peak_change_se"][k]
+                extra = f" {100 * c:+.2f} % | " + (f"{100 * e:.2f} % |" if e is not None else "- |")
+            lines.append(f"| {p['seed']} | {p['peak_stress_mean']:.6g} | {se_p} |" + extra)
         write_text(Path(out) / "ensemble.md", "\n".join(lines) + "\n")
         write_json(Path(out) / "ensemble.json", res)
     return res
@@ -386,7 +432,11 @@ def add_parser(sub):
     p.add_argument("--seeds", type=int, nargs="+",
                    help="an ensemble of packing seeds instead of --seed: per-seed table and statistics "
                         "(out/ensemble.md, .json; each seed's files in out/seed_S)")
-    p.add_argument("--workers", type=int, default=1, help="processes for --seeds (default %(default)d)")
+    p.add_argument("--replicas", type=int, default=1,
+                   help="runs per packing, replica k at the time-step fraction safety (1 - 5e-4 k): the "
+                        "scatter of a chaotic peak, and with --check-rate the rate check of its mean "
+                        f"(at most {MAX_REPLICAS}; default %(default)d)")
+    p.add_argument("--workers", type=int, default=1, help="processes for --seeds / --replicas (default %(default)d)")
     p.add_argument("--top", choices=("free", "held"), default="free",
                    help="without platens: the driven top discs free in x (default) or held in x (a rough end)")
     p.add_argument("--records", type=int, default=600, help="records over the strain range (default %(default)d)")
@@ -403,15 +453,17 @@ def run(args) -> dict:
     kw = dict(particles=args.particles, platens=args.platens, strain_limit=args.strain_limit, seed=args.seed,
               local_damping=args.local_damping, platen_friction=args.platen_friction, top=args.top,
               records=args.records, hold=args.hold, safety=args.safety)
-    if args.seeds:
-        kw.pop("seed")
-        res = ensemble(args.seeds, strain_rate=args.strain_rate, check_rate=args.check_rate, workers=args.workers,
-                       out=args.out, **kw)
+    if args.seeds or args.replicas != 1:
+        seed = kw.pop("seed")
+        seeds = args.seeds or [seed]
+        res = ensemble(seeds, replicas=args.replicas, strain_rate=args.strain_rate, check_rate=args.check_rate,
+                       workers=args.workers, out=args.out, **kw)
         if not args.json:
             for k in ("seeds", "peak_stress_mean", "peak_stress_sd", "band_within_10_deg", "fracture_degree_mean"):
                 print(f"{k:24s} {res[k]}")
             if args.check_rate:
                 print(f"{'peak change per seed':24s} {res['rate_check']['peak_change']}")
+                print(f"{'its standard error':24s} {res['rate_check']['peak_change_se']}")
                 print(f"{'change of the mean peak':24s} {res['rate_check']['mean_peak_change']}")
         return res
     res = run_ucs(strain_rate=args.strain_rate, out=args.out, **kw)

@@ -98,6 +98,35 @@ def test_ensemble_statistics_and_rate_check_over_seeds(tmp_path):
     assert rc["peak_change"] == pytest.approx((half / peaks - 1).tolist(), rel=1e-12)
     assert rc["mean_peak_change"] == pytest.approx(half.mean() / peaks.mean() - 1, rel=1e-12)
     assert json.loads((tmp_path / "ensemble.json").read_text())["seeds"] == [1, 2]
-    assert (tmp_path / "seed_1" / "ucs.json").exists() and (tmp_path / "ensemble.md").read_text().count("\n") == 4
+    assert (tmp_path / "seed_1" / "ucs.json").exists() and (tmp_path / "ensemble.md").read_text().count("\n") == 9
     with pytest.raises(InputError, match="distinct"):
         ensemble([1, 1], **kw)
+
+
+def test_replicas_sample_one_packing_at_time_steps_a_user_can_type(tmp_path):
+    """brittle ucs --replicas: replica k runs at safety (1 - 5e-4 k), bit for bit the single
+    run at that --safety; the rate check compares the replica means, with the standard
+    error of the change from both rates' scatter; bad counts are refused."""
+    import math
+
+    import numpy as np
+
+    from brittle.checks import InputError
+    from cases.ucs import ensemble, replica_safety
+
+    assert [replica_safety(0.8, k) for k in range(4)] == [0.8, 0.7996, 0.7992, 0.7988]
+    kw = dict(particles=300, strain_rate=0.4, records=200)
+    e = ensemble([1], replicas=2, check_rate=True, out=tmp_path, **kw)
+    assert [(r["seed"], r["replica"], r["safety"]) for r in e["rows"]] == [(1, 0, 0.8), (1, 1, 0.7996)]
+    assert e["rows"][1]["peak_stress"] == run_ucs(safety=0.7996, progress=False, **kw)["peak_stress"]
+    a = np.array([r["peak_stress"] for r in e["rows"]])
+    b = np.array(e["rate_check"]["peak_stress"])
+    assert e["per_seed"][0]["peak_stress_mean"] == pytest.approx(a.mean(), rel=1e-15)
+    assert e["per_seed"][0]["peak_stress_se"] == pytest.approx(a.std(ddof=1) / math.sqrt(2), rel=1e-12)
+    change = b.mean() / a.mean() - 1
+    assert e["rate_check"]["peak_change"] == pytest.approx([change], rel=1e-12)
+    se = (1 + change) * math.hypot(a.std(ddof=1) / math.sqrt(2) / a.mean(), b.std(ddof=1) / math.sqrt(2) / b.mean())
+    assert e["rate_check"]["peak_change_se"] == pytest.approx([se], rel=1e-12)
+    for bad, match in ((0, "replicas=0"), (101, "replicas=101")):
+        with pytest.raises(InputError, match=match):
+            ensemble([1], replicas=bad, **kw)
