@@ -13,7 +13,7 @@ alpha = U_dem/U_fem against the plane-strain closed form, and every spring is sc
 by alpha (not the fitted alpha(N) law).
 Report point P1: the first post-peak record at which a crack cluster cuts the specimen:
 it joins two opposite faces (through-going) or an end face and a lateral face at discs at
-least the specimen width apart (the single shear fracture of a compression test; see
+least min(W, H) less two mean diameters apart (the single shear fracture of a compression test; see
 dem.indices.penetration and docs/results.md).
 """
 from __future__ import annotations
@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from brittle import checks
 from brittle.atomic import write_json, write_text
+from calibration.energy import macro_moduli
 from calibration.gf import run_all
 from coupling.output import VtkSeries, write_csv
 from coupling.platens import PlatenSpec
@@ -85,15 +86,14 @@ def build(pack, material, *, platens="none", strain_rate=STRAIN_RATE, ramp_fract
     H = pack.extent[3] - pack.extent[1]
     v = checks.positive("strain_rate", strain_rate) * H
     kw = dict(calibration=alpha, local_damping=local_damping, safety=safety, contacts=True, skin=skin)
-    probe = Scene(pack, material, platens=None, loading=Velocity(-v), **kw).build()
-    ramp = int(ramp_fraction * 1e-3 / strain_rate / probe.dt)
+    ramp = Velocity(-v, ramp_time=ramp_fraction * 1e-3 / strain_rate)  # in the run's own dt
     if platens == "none":
-        run = Scene(pack, material, platens=None, loading=Velocity(-v, ramp), **kw).build()
+        run = Scene(pack, material, platens=None, loading=ramp, **kw).build()
         if top == "held":  # the driven discs also held in x: a rough (fully bonded) top end
             run.dem.fix(run.top_particles, dofs=("x",))
         return run
     return Scene(pack, material, platens=PlatenSpec(model=platen_model), interface="frictional",
-                 interface_friction=platen_friction, loading=Velocity(-v, ramp), **kw).build()
+                 interface_friction=platen_friction, loading=ramp, **kw).build()
 
 
 class Probe:
@@ -178,9 +178,13 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     most), so that every break cascade runs out at the load that started it. The peak is
     tracked at that check interval, the curve and P1 at the records."""
     t0 = time.perf_counter()
-    pack = ucs_pack(checks.positive_int("particles", particles, minimum=50), seed)
+    strain_limit = checks.positive("strain_limit", strain_limit)
+    records = checks.positive_int("records", records)
+    frames = checks.positive_int("frames", frames)
     calm = checks.positive("calm", calm)
     max_hold = checks.positive_int("max_hold", max_hold)
+    checks.positive("strain_rate", strain_rate)
+    pack = ucs_pack(checks.positive_int("particles", particles, minimum=50), seed)
     alpha = energy_alpha(pack, material)
     run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=alpha,
                 local_damping=local_damping, platen_friction=platen_friction, safety=safety, skin=skin,
@@ -188,10 +192,11 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     probe = Probe(run)
     box = pack.extent
     total_steps = int(strain_limit / strain_rate / run.dt) + run.ramp_steps  # steps with the top moving
-    every = max(1, total_steps // checks.positive_int("records", records))
-    check = min(every, wave_transit_steps(run, pack.width))
+    every = max(1, total_steps // records)
+    transit = wave_transit_steps(run, pack.width)
+    check = min(every, transit)
     series = VtkSeries(Path(out) / "vtk") if out else None
-    frame_every = max(1, records // max(frames, 1))
+    frame_every = max(1, records // frames)
     rows, p1, strict, peak = [], None, None, (0.0, 0.0, 0.0, 0)
     held = {"holds": 0, "held_steps": 0, "unsettled": 0}
     bar = tqdm(total=total_steps, desc=f"ucs {pack.n} discs", unit="step", file=sys.stderr,
@@ -206,7 +211,7 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
             todo -= n
             bar.update(n)
             if hold:
-                h, breaks, settled = hold_until_calm(run, breaks, check, calm, max_hold)
+                h, breaks, settled = hold_until_calm(run, breaks, transit, calm, max_hold)
                 if h:
                     held["holds"] += 1
                     held["held_steps"] += h
@@ -254,13 +259,18 @@ def summarize(run, rows, p1, peak, pack, alpha, box, strict=None) -> dict:
     e = np.array([r["strain"] for r in rows])
     lat = np.array([r["lateral_strain"] for r in rows])
     lin = (s > 0.1 * peak[0]) & (s < 0.5 * peak[0]) & (e < peak[1])
-    E = _linear_fit(e[lin], s[lin]) if lin.sum() >= 2 else float("nan")
-    nu = _linear_fit(e[lin], lat[lin]) if lin.sum() >= 2 else float("nan")  # expansion over shortening
+    # the slopes are plane-strain ones, E/(1 - nu^2) and nu/(1 - nu); the material's E, nu
+    # follow as for the calibration (calibration.energy.macro_moduli, unit shortening)
+    slope = _linear_fit(e[lin], s[lin]) if lin.sum() >= 2 else float("nan")
+    ratio = _linear_fit(e[lin], lat[lin]) if lin.sum() >= 2 else float("nan")  # expansion over shortening
+    E, nu = macro_moduli(ratio, -1.0, slope)
+    theta = 45.0 + 0.5 * run.scene.material.friction_angle  # Mohr-Coulomb plane to the minor stress (x)
     final = rows[-1]
     res = {"particles": int(pack.n), "bonds": int(run.dem.bonds.n), "alpha": float(alpha),
            "peak_stress": float(peak[0]), "strain_at_peak": float(peak[1]), "fracture_degree_at_peak": float(peak[2]),
            "step_at_peak": int(peak[3]),
-           "youngs_modulus": float(E), "poisson_ratio": float(nu), "steps": int(run.dem.step_count),
+           "youngs_modulus": float(E), "poisson_ratio": float(nu), "plane_strain_modulus": float(slope),
+           "lateral_strain_ratio": float(ratio), "mohr_coulomb_angle_deg": theta, "steps": int(run.dem.step_count),
            "dt": run.dt, "final_strain": final["strain"],
            "energy_residual": float(abs(final["residual"]) / max(abs(final["boundary_work"]), 1e-300)),
            "energy": {k: final[k] for k in ("boundary_work", "bond_energy", "contact_energy", "interface_energy",
@@ -269,7 +279,7 @@ def summarize(run, rows, p1, peak, pack, alpha, box, strict=None) -> dict:
            "paper": PAPER}
     if p1 is None:
         st = indices.fracture_state_of(run.dem, box=box, reference=True)
-        res.update(report_strain=None, through_going=st["through_going"], cut=st["cut"])
+        res.update(report_strain=None, report_stress=None, through_going=st["through_going"], cut=st["cut"])
     else:
         st = p1["state"]
         res.update(report_strain=p1["row"]["strain"], report_stress=p1["row"]["stress"],
@@ -288,7 +298,8 @@ def summarize(run, rows, p1, peak, pack, alpha, box, strict=None) -> dict:
         **{k: strict["state"][k] for k in ("fracture_degree", "through_going", "band_angle_deg",
                                              "cluster_band_angle_deg", "cluster_angle_deg")}}
     ang = res["band_angle_deg"]  # the strongest straight band (an X's covariance axis lies between its bands)
-    res["angle_to_mohr_coulomb_deg"] = None if ang is None else float(min(abs(ang - 60.0), abs(ang - 120.0)))
+    res["angle_to_mohr_coulomb_deg"] = None if ang is None else float(min(abs(ang - theta),
+                                                                          abs(ang - 180.0 + theta)))
     return res
 
 
@@ -357,7 +368,8 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
     replica 0 under out/seed_S), with check_rate again at half the rate, through
     calibration.gf.run_all. Returns the rows (one per run) and per seed the mean peak over
     its replicas and its standard error; over all runs: the mean and standard deviation of
-    the peak, the runs whose band lies within 10 deg of Mohr-Coulomb, the mean D at P1; with
+    the peak; over the runs that reached P1, how many, those whose band lies within 10 deg of
+    Mohr-Coulomb, the mean D at P1; with
     check_rate, per seed the change of the replica-mean peak at half the rate (with its
     standard error, from both rates' scatter) and the change of the mean peak over all runs
     (the quasi-static check of a packing's expected peak and over packings)."""
@@ -368,6 +380,7 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
     if replicas > MAX_REPLICAS:
         raise checks.InputError(f"replicas={replicas} is above the allowed {MAX_REPLICAS}")
     checks.in_range("safety", safety, 0.0, 1.0, lo_open=True)
+    strain_rate = checks.positive("strain_rate", strain_rate)
     rates = (strain_rate, 0.5 * strain_rate) if check_rate else (strain_rate,)
     cases = [dict(kw, seed=s, replica=k, safety=replica_safety(safety, k), strain_rate=r,
                   out=(Path(out) / f"seed_{s}") if out and r == strain_rate and k == 0 else None)
@@ -377,13 +390,16 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
     rows = runs[:n]
     peaks = np.array([r["peak_stress"] for r in rows])
     by_seed = peaks.reshape(len(seeds), replicas)
+    at_p1 = [r for r in rows if r["report_strain"] is not None]
     res = {"seeds": seeds, "replicas": replicas, "strain_rate": strain_rate, "rows": rows,
            "per_seed": [dict(zip(("seed", "peak_stress_mean", "peak_stress_se"), (s, *_mean_se(p))))
                         for s, p in zip(seeds, by_seed)],
-           "peak_stress_mean": float(peaks.mean()), "peak_stress_sd": float(peaks.std(ddof=1)) if n > 1 else 0.0,
+           "peak_stress_mean": float(peaks.mean()), "peak_stress_sd": float(peaks.std(ddof=1)) if n > 1 else None,
+           # P1 statistics over the runs that reached P1 (the others report their last state)
+           "runs_with_p1": len(at_p1),
            "band_within_10_deg": int(sum(r["angle_to_mohr_coulomb_deg"] is not None
-                                         and r["angle_to_mohr_coulomb_deg"] <= 10.0 for r in rows)),
-           "fracture_degree_mean": float(np.mean([r["fracture_degree"] for r in rows])),
+                                         and r["angle_to_mohr_coulomb_deg"] <= 10.0 for r in at_p1)),
+           "fracture_degree_mean": float(np.mean([r["fracture_degree"] for r in at_p1])) if at_p1 else None,
            "wall_time": float(sum(r["wall_time"] for r in runs))}
     if check_rate:
         half = np.array([r["peak_stress"] for r in runs[n:]])

@@ -32,17 +32,20 @@ from dem.simulation import LEDGER_KEYS, Simulation, boundary_dofs, relax
 @dataclass(frozen=True)
 class Pressure:
     """Uniform pressure [Pa, > 0 compresses] on the top platen's outer face (or on the
-    top particles without platens), ramped linearly over ramp_steps."""
+    top particles without platens), ramped linearly over ramp_steps, or over ramp_time
+    seconds (int(ramp_time/dt) steps of the scene's dt; not both)."""
     value: float
     ramp_steps: int = 0
+    ramp_time: float = 0.0
 
 
 @dataclass(frozen=True)
 class Velocity:
     """Prescribed y velocity [m/s] of the top platen (or top particles); negative
-    compresses; ramped linearly over ramp_steps."""
+    compresses; ramped linearly over ramp_steps, or over ramp_time seconds (as Pressure)."""
     value: float
     ramp_steps: int = 0
+    ramp_time: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -127,8 +130,6 @@ class CoupledRun:
         self.servo = load if isinstance(load, Servo) else None
         self.load = (("pressure", load.value) if isinstance(load, Pressure) else
                      ("velocity", 0.0 if self.servo else load.value))
-        self.ramp_steps = 0 if self.servo else checks.positive_int("ramp_steps", load.ramp_steps, minimum=0)
-        self.dem.ramp_steps = self.ramp_steps
         self.pl = None
         if scene.platens is None:
             self._particle_supports(gap)
@@ -142,6 +143,8 @@ class CoupledRun:
                                     "(enable contacts or add bonds)")
         self.dem.dt_crit = self.dt_crit
         self.dt = checks.in_range("safety", scene.safety, 0.0, 1.0, lo_open=True) * self.dem.damped_dt_crit
+        self.ramp_steps = 0 if self.servo else self._ramp_steps(load)
+        self.dem.ramp_steps = self.ramp_steps
         self.iout = np.zeros(3)
         self._qs_solver = None
         # external force on the platen DOFs before the first step (the trapezoid's first end)
@@ -159,6 +162,15 @@ class CoupledRun:
         self.dem.dt = value
 
     # ----- set-up -------------------------------------------------------------
+    def _ramp_steps(self, load) -> int:
+        """The load ramp in steps: load.ramp_steps, or int(load.ramp_time / dt)."""
+        steps = checks.positive_int("ramp_steps", load.ramp_steps, minimum=0)
+        seconds = checks.non_negative("ramp_time", load.ramp_time)
+        if steps and seconds:
+            raise checks.InputError(f"ramp_steps={load.ramp_steps!r} and ramp_time={load.ramp_time!r}: "
+                                    "give the ramp in steps or in seconds, not both")
+        return steps or int(seconds / self.dt)
+
     def _particle_supports(self, gap):
         """No platens: normal constraint on the bottom particles (one pinned in x) and the
         load on the top particles (paper section 5). Discs with fewer than two bonds

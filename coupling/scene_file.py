@@ -55,7 +55,7 @@ SCHEMA = {
     "interface": {"kind": (str, None, None, ("frictionless", "frictional", "bonded")),
                   "friction": (float, 0.0, 10.0, "")},
     "loading": {"type": (str, None, None, ("pressure", "velocity")), "value": (float, -1e10, 1e10, "Pa or m/s"),
-                "ramp_steps": (int, 0, 10**9, "steps")},
+                "ramp_steps": (int, 0, 10**9, "steps"), "ramp_time": (float, 0.0, 1e6, "s")},
     "run": {"mode": (str, None, None, ("static", "relax", "dynamic")), "steps": (int, 1, 10**10, "steps"),
             "tol": (float, 1e-14, 1.0, ""), "local_damping": (float, 0.0, 0.99, ""),
             "viscous_damping": (float, 0.0, 1e9, "1/s"), "safety": (float, 1e-3, 1.0, ""),
@@ -130,7 +130,7 @@ def scene_from_file(path) -> tuple[Scene, dict]:
     load = cfg.get("loading", {})
     kind = load.get("type", "pressure")
     value = load.get("value", 1e6)
-    loading = (Pressure if kind == "pressure" else Velocity)(value, load.get("ramp_steps", 0))
+    loading = (Pressure if kind == "pressure" else Velocity)(value, load.get("ramp_steps", 0), load.get("ramp_time", 0.0))
     run = cfg.get("run", {})
     iface = cfg.get("interface", {})
     scene = Scene(_packing(cfg["packing"], Path(path).parent), mat, stiffness=bonds.get("stiffness", "baseline"),

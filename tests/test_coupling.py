@@ -145,3 +145,18 @@ def test_servo_holds_the_target_stress(pack, model):
     assert run.reaction_bottom() / SIZE == pytest.approx(1e6, rel=1e-2)
     static = scene(pack, model).solve_static()
     assert run.energy()["bond_energy"] == pytest.approx(static["energy_bonds"], rel=3e-2)
+
+
+@pytest.mark.parametrize("model", ["rigid", "fe-dynamic"])
+def test_ramp_in_seconds_uses_the_scene_time_step(pack, model):
+    """Velocity/Pressure(ramp_time=T): int(T/dt) steps of the scene's own dt (platens lower
+    dt, so the ramp keeps its duration); steps and seconds together are refused."""
+    from brittle.checks import InputError
+
+    T = 1e-5
+    run = scene(pack, model, loading=Velocity(-0.01, ramp_time=T))
+    assert run.ramp_steps == int(T / run.dt) > 0 and run.dem.ramp_steps == run.ramp_steps
+    with pytest.raises(InputError, match="ramp_steps=10 and ramp_time=1e-05"):
+        scene(pack, model, loading=Velocity(-0.01, 10, T))
+    with pytest.raises(InputError, match="ramp_time=-1"):
+        scene(pack, model, loading=Pressure(1e6, ramp_time=-1.0))

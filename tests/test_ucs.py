@@ -16,6 +16,11 @@ def test_small_ucs_reports_p1_after_the_peak(top):
     assert 0.0 <= r["band_angle_deg"] < 180.0 and 0.0 <= r["angle_to_mohr_coulomb_deg"] <= 60.0
     assert r["energy_residual"] < 0.01
     assert r["top"] == top and r["records"] == 600
+    # plane strain: the slopes are E/(1 - nu^2) and nu/(1 - nu); reported E, nu are the material's
+    ratio, nu = r["lateral_strain_ratio"], r["poisson_ratio"]
+    assert nu == pytest.approx(ratio / (1 + ratio), rel=1e-12) and 0.0 < nu < 0.5
+    assert r["youngs_modulus"] == pytest.approx((1 - nu**2) * r["plane_strain_modulus"], rel=1e-12)
+    assert r["mohr_coulomb_angle_deg"] == 60.0  # 45 + phi/2, phi = 30 deg
 
 
 def test_top_held_needs_the_particle_supports():
