@@ -3,12 +3,16 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 
 class InputError(ValueError):
     """Bad input: the message names the parameter, the value and the allowed range."""
 
 
 def _finite(name: str, value) -> float:
+    if isinstance(value, (bool, np.bool_, str, bytes)):  # float() would take True or "3"
+        raise InputError(f"{name}={value!r} is not a number")
     try:
         v = float(value)
     except (TypeError, ValueError):

@@ -40,12 +40,15 @@ FIELD_SPLIT = re.compile(r"[,;\s]+")
 def run_all(fn, items, workers: int = 1, *, weights=None, desc: str = "runs") -> list:
     """[fn(x) for x in items] through calibration.sweep.run_tasks (heaviest `weights` first,
     tqdm on stderr): in `workers` processes (sweep.executor; fn and items picklable), or in
-    one thread when workers == 1 (any callable). A failed item raises RuntimeError."""
+    one thread when workers == 1 (any callable). A failed item raises RuntimeError, or
+    InputError where its run refused its input."""
     workers = checks.positive_int("workers", workers)
     with ThreadPoolExecutor(1) if workers == 1 else executor(workers) as ex:
         out = run_tasks(ex, fn, items, weights=weights, desc=desc)
     for x, r in zip(items, out):
         if isinstance(r, dict) and set(r) == {"error"}:
+            if r["error"].startswith("InputError: "):  # bad input stays bad input (a clean exit 2)
+                raise InputError(f"{desc}: {r['error'].removeprefix('InputError: ')}")
             raise RuntimeError(f"{desc}: the run for {x!r} failed: {r['error']}")
     return out
 
@@ -224,8 +227,6 @@ def sign_change(gf, f) -> tuple:
     o = np.argsort(g)
     g, f = g[o], f[o]
     zero = np.flatnonzero(f == 0)
-    if zero.size == 1:
-        return (float(g[zero[0]]), float(g[zero[0]]))
     s = np.sign(f)
     k = np.flatnonzero(s[:-1] * s[1:] < 0)
     span = f"trials G_f = {g[0]:g} ... {g[-1]:g} J/m^2 (f = {f[0]:.4g} ... {f[-1]:.4g} J/m)"
@@ -237,6 +238,8 @@ def sign_change(gf, f) -> tuple:
         raise InputError(f"trials: f = W_c - W_e changes sign {k.size + zero.size} times over {span}, "
                          f"f = {np.array2string(f, precision=4)}; allowed: one sign change (f monotonic): "
                          "W_c(G_f) is noisier than the trial spacing, space the trials wider or use a larger scene")
+    if zero.size:
+        return (float(g[zero[0]]), float(g[zero[0]]))
     return (float(g[k[0]]), float(g[k[0] + 1]))
 
 

@@ -56,19 +56,23 @@ def synthetic_experiment(factory, gf: float, velocity: float, samples_per_wf: fl
     return check_curve(run["displacement"], run["force"], "synthetic experiment")
 
 
-def back_analyse(curve: Curve, factory, velocity: float, trials=None, *, degree=1, workers=2):
-    """Steps 3-9 for a curve and a factory; trials default to 0.5 ... 2 x a scouted G0."""
+def back_analyse(curve: Curve, factory, velocity: float, trials=None, *, degree=1, workers=2, n_trials=5):
+    """Steps 3-9 for a curve and a factory; trials default to n_trials over 0.5 ... 2 x a
+    scouted G0."""
     loading = Loading(velocity, float(curve.displacement[-1]), samples=1000)
     d_range = (float(curve.displacement[0]), float(curve.displacement[-1]))
     runner = partial(trial_work, factory, loading, d_range)
     w_e = curve.work()
+    if not w_e > 0:
+        raise checks.InputError(f"experiment: W_e={w_e!r} J/m over the curve's range {d_range}; allowed: > 0 "
+                                "(the specimen is pulled: a positive force along the displacement)")
     scout = None
     if trials is None:
         scout = runner(G_REF)
         if scout["work"] <= 0:
             raise checks.InputError(f"experiment: the scouting run at G_f = {G_REF:g} did no work over the "
                                     f"curve's range {d_range}; give --trials or --gf-range")
-        trials = geometric_trials(G_REF * w_e / scout["work"])
+        trials = geometric_trials(G_REF * w_e / scout["work"], n=n_trials)
     res = back_analysis(runner, trials, w_e, degree=degree, workers=workers, verify=True)
     res["scout"] = scout
     return res
@@ -81,7 +85,8 @@ def add_parser(sub):
     src.add_argument("--synthetic-gf", type=float, help="make the experiment by a run with this G_f (J/m^2)")
     p.add_argument("--trials", type=float, nargs="+", help="trial G_f values (J/m^2)")
     p.add_argument("--gf-range", type=float, nargs=2, metavar=("LO", "HI"), help="trial range (J/m^2)")
-    p.add_argument("--n-trials", type=int, default=5, help="trials in --gf-range (default %(default)s)")
+    p.add_argument("--n-trials", type=int, default=5,
+                   help="trials in --gf-range, or around the scouted or synthetic G_f (default %(default)s)")
     p.add_argument("--fit", choices=("linear", "quadratic"), default="quadratic",
                    help="least-squares fit of f(G_f) (default %(default)s)")
     p.add_argument("--bond-model", choices=BOND_MODELS, default="softening", help="default %(default)s")
@@ -148,7 +153,7 @@ def run(args) -> dict:
     t0 = time.perf_counter()
     specimen = replace(Specimen(), width=checks.positive("width", args.width),
                        height=checks.positive("height", args.height),
-                       notch=checks.in_range("notch", args.notch, 0.0, 1.0, hi_open=True),
+                       notch=args.notch,
                        copies=checks.positive_int("copies", args.copies), double=not args.single_notch)
     velocity = checks.positive("velocity", args.velocity)
     common = dict(radius=checks.positive("radius", args.radius), model=args.bond_model, specimen=specimen)
@@ -160,7 +165,7 @@ def run(args) -> dict:
         print(f"gf: synthetic experiment, G_f = {synthetic:g} J/m^2 on seed {args.experiment_seed}", file=sys.stderr)
         curve = synthetic_experiment(partial(scene, seed=args.experiment_seed, **common), synthetic, velocity)
     res = back_analyse(curve, partial(scene, seed=args.seed, **common), velocity, trials,
-                       degree=1 if args.fit == "linear" else 2, workers=args.workers)
+                       degree=1 if args.fit == "linear" else 2, workers=args.workers, n_trials=args.n_trials)
     fit = res["fit"]
     out = Path(args.out)
     keys = ("gf", "work", "f", "peak_force", "curve_work", "residual_fraction")

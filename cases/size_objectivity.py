@@ -95,6 +95,17 @@ class Specimen:
     copies: int = 1
     double: bool = True
 
+    def __post_init__(self):
+        checks.positive("width", self.width)
+        checks.positive("height", self.height)
+        top = 0.5 if self.double else 1.0  # double notches from both sides must leave a ligament
+        checks.in_range("notch", self.notch, 0.0, top, hi_open=True)
+        checks.in_range("area_fraction", self.area_fraction, 0.0, 1.3, lo_open=True)
+        checks.non_negative("spread", self.spread)
+        checks.positive("band", self.band)
+        checks.non_negative("ramp_transits", self.ramp_transits)
+        checks.positive_int("copies", self.copies)
+
     @property
     def ligament(self) -> float:
         return (1.0 - (2.0 if self.double else 1.0) * self.notch) * self.width
@@ -142,7 +153,7 @@ def notched_tension(radius: float, model: str = "softening", *, gf: float | None
     sim.fix(y < low)
     top = np.flatnonzero(y > high)
     sim.fix(top, dofs=("x", "theta"))
-    sim.ramp_steps = int(s.ramp_transits * s.height / np.sqrt(material.E / material.rho) / sim.dt)
+    sim.ramp_steps = int(s.ramp_transits * s.height / material.wave_speed / sim.dt)
     return sim, top
 
 
@@ -163,7 +174,7 @@ def separation(sim, top, window: int | None = None):
     complete separation (module docstring). `window`: samples to average over (default:
     WINDOW_TRANSITS transits of the specimen's height, from the steps a sample takes)."""
     bottom = np.setdiff1d(np.flatnonzero(sim.fixed[1]), top)
-    transit = np.ptp(sim.q0[1]) / np.sqrt(sim.material.E / sim.material.rho)
+    transit = np.ptp(sim.q0[1]) / sim.material.wave_speed
     start = sim.step_count
     apart = []
 
@@ -370,11 +381,15 @@ def plot(path, rows, gf: float, material: Material = MATERIAL):
     return save_figure(fig, path, dpi=150)
 
 
+def _table_csv(path, rows: list, keys: list) -> Path:
+    """Rows of mixed values (model names and numbers) as CSV with a header line."""
+    return write_text(path, "\n".join([",".join(keys)] + [",".join(str(r[k]) for k in keys) for r in rows]) + "\n")
+
+
 def write_outputs(out: Path, res: dict, gf: float) -> dict:
     rows = res["rows"]
     scalar = [k for k, v in rows[0].items() if k != "curve" and not isinstance(v, dict)]
-    text = "\n".join([",".join(scalar)] + [",".join(str(r[k]) for k in scalar) for r in rows]) + "\n"
-    files = {"table": write_text(out / "size_objectivity.csv", text)}
+    files = {"table": _table_csv(out / "size_objectivity.csv", rows, scalar)}
     curves = [np.column_stack([np.full(r["curve"]["force"].size, k), np.full(r["curve"]["force"].size, r["radius"]),
                                r["curve"]["displacement"], r["curve"]["force"], r["curve"]["boundary_work"]])
               for k, r in enumerate(rows)]
@@ -382,9 +397,7 @@ def write_outputs(out: Path, res: dict, gf: float) -> dict:
     files["curves"] = write_csv(out / "curves.csv", {"run": c[:, 0], "radius": c[:, 1], "displacement": c[:, 2],
                                                      "force": c[:, 3], "boundary_work": c[:, 4]})
     if res["rate_check"]:
-        keys = list(res["rate_check"][0])
-        files["rate_check"] = write_text(out / "rate_check.csv", "\n".join(
-            [",".join(keys)] + [",".join(str(r[k]) for k in keys) for r in res["rate_check"]]) + "\n")
+        files["rate_check"] = _table_csv(out / "rate_check.csv", res["rate_check"], list(res["rate_check"][0]))
     files["plot"] = plot(out / "size_objectivity.png", rows, gf)
     files["markdown"] = write_text(out / "size_objectivity.md", report(res))
     return {k: str(v) for k, v in files.items()}

@@ -140,8 +140,7 @@ def crack_state(run, box) -> tuple[bool, bool]:
 
 def wave_transit_steps(run, length: float) -> int:
     """Steps an elastic wave (c = sqrt(E/rho)) takes to cross `length`."""
-    m = run.scene.material
-    return max(1, math.ceil(length / math.sqrt(m.E / m.rho) / run.dt))
+    return max(1, math.ceil(length / run.scene.material.wave_speed / run.dt))
 
 
 def hold_until_calm(run, breaks: int, check: int, calm: float, max_checks: int) -> tuple[int, int, bool]:
@@ -499,9 +498,9 @@ def run(args) -> dict:
     return res
 
 
-def analyse(out, seed=1, particles=UCS_PARTICLES, widths=(1, 2, 4, 8, 16)) -> dict:
+def analyse(out, widths=(1, 2, 4, 8, 16)) -> dict:
     """Sensitivity of the P1 report to how it is measured, from the files of a run with
-    --out (ucs_series.csv, breaks_all.csv; the same seed and particles): P1 at break
+    --out (ucs.json for its packing, ucs_series.csv, breaks_all.csv): P1 at break
     resolution (the first break after the peak at which a crack cuts, found by
     bisection) against P1 at records; at P1 the band angle for Hough strips of `widths`
     mean diameters, of all breaks, of the cutting clusters and of shear breaks alone, and
@@ -512,7 +511,9 @@ def analyse(out, seed=1, particles=UCS_PARTICLES, widths=(1, 2, 4, 8, 16)) -> di
     from dem.bonds import install_bonds
 
     out = Path(out)
-    pack = ucs_pack(particles, seed)
+    with open(out / "ucs.json") as f:
+        peak = json.load(f)  # the run: its packing, and the peak as run_ucs tracked it (between records too)
+    pack = ucs_pack(peak["particles"], peak["seed"])
     bonds = install_bonds(pack.x, pack.y, pack.r, pack.default_gap, UCS_MATERIAL.thickness)
     box = pack.extent
     with open(out / "breaks_all.csv") as f:
@@ -540,8 +541,6 @@ def analyse(out, seed=1, particles=UCS_PARTICLES, widths=(1, 2, 4, 8, 16)) -> di
                 "cluster_covariance_deg": indices.crack_direction(x[pen.members], y[pen.members],
                                                                   a[pen.members]).angle_deg}
 
-    with open(out / "ucs.json") as f:
-        peak = json.load(f)  # the peak as run_ucs tracked it (between records too)
     after = [i for i in range(len(ser)) if step[i] > peak["step_at_peak"] and stress[i] < peak["peak_stress"]
              and state(step[i])[1].cut]
     if not after:
@@ -557,7 +556,7 @@ def analyse(out, seed=1, particles=UCS_PARTICLES, widths=(1, 2, 4, 8, 16)) -> di
     return {"p1_record": report(step[kp]), "p1_break": report(cand[lo])}
 
 
-if __name__ == "__main__":  # python -m cases.ucs RESULTS_DIR [SEED]
+if __name__ == "__main__":  # python -m cases.ucs RESULTS_DIR
     import json
 
-    print(json.dumps(analyse(sys.argv[1], int(sys.argv[2]) if len(sys.argv) > 2 else 1), indent=1))
+    print(json.dumps(analyse(sys.argv[1]), indent=1))

@@ -38,6 +38,9 @@ InputError = checks.InputError
 # ----- validation ---------------------------------------------------------------------
 def _array(name, value, n=None, ref="x", dtype=float) -> np.ndarray:
     a = np.asarray(value, dtype=float).ravel()
+    if not np.all(np.isfinite(a)):
+        k = int(np.flatnonzero(~np.isfinite(a))[0])
+        raise InputError(f"{name}[{k}]={float(a[k])!r} must be a finite number")
     if dtype is not float:
         bad = a != np.round(a)
         if np.any(bad):
@@ -46,9 +49,6 @@ def _array(name, value, n=None, ref="x", dtype=float) -> np.ndarray:
         a = a.astype(dtype)
     if n is not None and len(a) != n:
         raise InputError(f"{name} has length {len(a)}, allowed: the length of {ref} ({n})")
-    if dtype is float and not np.all(np.isfinite(a)):
-        k = int(np.flatnonzero(~np.isfinite(a))[0])
-        raise InputError(f"{name}[{k}]={float(a[k])!r} must be a finite number")
     return a
 
 
@@ -121,8 +121,8 @@ class DegreeSeries(NamedTuple):
     shear: np.ndarray
 
 
-def _modes(mode, n):
-    m = _array("mode", mode, n, dtype=np.int64)
+def _modes(mode, n, ref="x"):
+    m = _array("mode", mode, n, ref, dtype=np.int64)
     bad = ~np.isin(m, (BROKEN_TENSILE, BROKEN_SHEAR))
     if np.any(bad):
         k = int(np.flatnonzero(bad)[0])
@@ -139,7 +139,7 @@ def fracture_degree_series(total_area, step, area, mode, steps=None) -> DegreeSe
     at = checks.positive("total_area", total_area)
     st = _array("step", step, dtype=np.int64)
     a = _areas("area", area, len(st), "step")
-    m = _modes(mode, len(st))
+    m = _modes(mode, len(st), "step")
     s = np.unique(st) if steps is None else _array("steps", steps, dtype=np.int64)
     order = np.argsort(st, kind="stable")
     where = np.searchsorted(st[order], s, side="right")

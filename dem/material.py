@@ -49,6 +49,11 @@ class Material:
         return self.E / (2.0 * (1.0 + self.nu))
 
     @property
+    def wave_speed(self) -> float:
+        """Bar wave speed c = sqrt(E / rho) [m/s] (wave transits set ramps and windows)."""
+        return math.sqrt(self.E / self.rho)
+
+    @property
     def mu(self) -> float:
         """Coulomb friction coefficient of unbonded contacts (tan phi unless given)."""
         checks.non_negative("fracture_energy", self.fracture_energy)

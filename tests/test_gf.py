@@ -48,6 +48,22 @@ def test_no_sign_change_says_to_widen(w_e, side):
 def test_several_sign_changes_are_refused():
     with pytest.raises(InputError, match="changes sign 3 times"):
         sign_change([1, 2, 3, 4], [-1.0, 1.0, -1.0, 1.0])
+    for f in ([1.0, -1.0, 0.0], [-1.0, 0.0, 1.0, -1.0]):  # a zero trial beside another sign change
+        with pytest.raises(InputError, match="changes sign 2 times"):
+            sign_change([1, 2, 3, 4][:len(f)], f)
+    assert sign_change([1, 2, 3], [-2.0, -1.0, 0.0]) == (3.0, 3.0)  # a zero trial brackets itself
+
+
+def test_bad_input_inside_a_worker_stays_an_input_error():
+    from calibration.gf import run_all
+
+    def refuse(x):
+        raise InputError(f"x={x!r} must be > 0")
+
+    with pytest.raises(InputError, match=r"runs: x=-1 must be > 0"):
+        run_all(refuse, [-1])
+    with pytest.raises(RuntimeError, match="ZeroDivisionError"):
+        run_all(lambda x: 1 / x, [0])
 
 
 def test_root_just_outside_the_bracket_is_accepted_far_outside_refused():
@@ -127,3 +143,22 @@ def test_synthetic_back_analysis_on_the_same_packing_recovers_gf():
     assert res["fit"].gf == pytest.approx(60.0, rel=0.05)
     assert abs(res["residual_work"]) < 0.05 * res["w_e"]
     assert all(abs(r["residual_fraction"]) < 0.01 for r in res["trials"])
+
+
+def test_curve_without_positive_work_is_refused_before_any_run():
+    from cases.gf import back_analyse
+
+    d = np.linspace(0.0, 1e-4, 20)
+    curve = check_curve(d, np.where(d < 2e-5, 1.0, -5.0))  # F > 0 somewhere, but W_e < 0
+    with pytest.raises(InputError, match=r"W_e=-.* allowed: > 0"):
+        back_analyse(curve, None, 1e-3)
+
+
+def test_double_notches_must_leave_a_ligament():
+    from cases.size_objectivity import Specimen
+
+    with pytest.raises(InputError, match=r"notch=0.5 is outside the allowed range \[0, 0.5\)"):
+        Specimen(notch=0.5)
+    assert Specimen(notch=0.6, double=False).ligament == pytest.approx(0.4 * Specimen().width)
+    with pytest.raises(InputError, match="copies=0"):
+        Specimen(copies=0)

@@ -388,3 +388,10 @@ def test_literal_direction_of_a_centred_field_is_the_box_diagonal(angle):
     u = indices.literal_direction(indices.literal_gradient_vector(c.x, c.y, c.area, BOX))
     assert math.degrees(math.atan2(u[0], u[1])) == pytest.approx(math.degrees(math.atan(2.0)), abs=0.2)
     np.testing.assert_allclose(u[::-1], [0.447, 0.894], atol=2e-3)
+
+
+def test_an_infinite_step_is_refused_not_wrapped_to_an_integer():
+    with pytest.raises(InputError, match=r"step\[1\]=inf must be a finite number"):
+        indices.fracture_degree_series(1.0, [1, np.inf], [0.1, 0.1], [1, 1])
+    with pytest.raises(InputError, match=r"mode has length 1, allowed: the length of step \(2\)"):
+        indices.fracture_degree_series(1.0, [1, 2], [0.1, 0.1], [1])

@@ -43,7 +43,7 @@ def test_analyse_bisects_p1_to_the_break(tmp_path):
     from cases.ucs import analyse
 
     r = run_ucs(particles=400, strain_rate=0.4, progress=False, out=tmp_path, frames=1)
-    a = analyse(tmp_path, seed=1, particles=400, widths=(2,))
+    a = analyse(tmp_path, widths=(2,))
     rec, brk = a["p1_record"], a["p1_break"]
     assert rec["strain"] == pytest.approx(r["report_strain"], rel=1e-9)
     assert rec["fracture_degree"] == pytest.approx(r["fracture_degree"], rel=1e-9)
