@@ -19,7 +19,7 @@ from numba import njit
 from dem.fracture import correct_breaks, drain_bank, release_consistency, separation_kink, softening_update
 from dem.layout import (BANK, BLOWUP, BLOWUP_FACTOR, D_DAMP, D_FRAC, D_FRIC, DIAG_SIZE,  # noqa: F401
                         DRIFT_FRACTION, ENERGY_FLOOR, EXACT, MAX_SPEED, RUNAWAY, RUNAWAY_FRACTION, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED, EV_STORED, EV_X, EV_Y,
-                        FAST, KINETIC, LEDGER_SIZE, MAX_DRIFT, N_FREE, N_PAIRS, NOT_FINITE, OK, REBUILD,
+                        FAST, FAST_UPDATE, KINETIC, LEDGER_SIZE, MAX_DRIFT, N_FREE, N_PAIRS, NOT_FINITE, OK, REBUILD,
                         SOFTENING, SQRT2, SUM_PAIR_FORCE, SUM_UNBALANCED, U_BOND, U_CONTACT, W_EXT)
 
 
@@ -215,7 +215,7 @@ def abs_max(x, count):
     return np.array([top]).view(np.float64)[0]
 
 
-@njit(**FAST)
+@njit(**FAST_UPDATE)
 def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
               gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag):
     """Central-difference (leapfrog) update of every DOF.

@@ -30,5 +30,9 @@ BRITTLE, SOFTENING = 0, 1
 # IEEE-safe fast-math subset (no 'nnan'/'ninf': strengths may be inf, NaN must propagate
 # to the watchdog); numpy error model: no zero-division checks in the hot loops
 FAST = dict(cache=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"}, error_model="numpy")
+# the same without 'contract' for the state update (dem.kernels.integrate): where a caller
+# inlined it, FMA contraction rounded differently in a cached and in a freshly compiled
+# caller, so a run's first process and every later one took different chaotic paths
+FAST_UPDATE = dict(cache=True, fastmath={"nsz", "arcp", "afn", "reassoc"}, error_model="numpy")
 # checks of finiteness must not be compiled with fast-math ('nsz' with 'reassoc' folds them)
 EXACT = dict(cache=True, error_model="numpy")
