@@ -1,0 +1,35 @@
+"""A run is the same bit for bit in the process that compiles the kernels and in every
+later one that loads them from Numba's cache (issue 3: "cached so that a second process
+does not compile again"). A cached caller once rounded an inlined update differently
+from a freshly compiled one, and the chaotic post-peak state then took another path."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = """
+import hashlib, json
+from cases.ucs import run_ucs
+from dem import kernels as kr
+r = run_ucs(particles=300, strain_rate=0.4, records=100, progress=False)
+print(json.dumps({"peak": r["peak_stress"].hex(), "breaks": r["n_breaks"], "steps": r["steps"],
+                  "hits": len(kr.advance.stats.cache_hits), "misses": len(kr.advance.stats.cache_misses)}))
+"""
+
+
+def _run(cache_dir) -> dict:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
+    out = subprocess.run([sys.executable, "-c", SCRIPT], cwd=ROOT, env=env, capture_output=True, text=True,
+                         check=True, timeout=900)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_fresh_compile_and_cached_load_give_the_same_run(tmp_path):
+    fresh = _run(tmp_path)
+    cached = _run(tmp_path)
+    assert fresh["misses"] >= 1 and fresh["hits"] == 0  # compiled, with an empty cache
+    assert cached["misses"] == 0 and cached["hits"] >= 1  # a second process does not compile again
+    assert fresh["breaks"] > 0  # the run reached breakage (the chaotic part)
+    assert (cached["peak"], cached["breaks"], cached["steps"]) == (fresh["peak"], fresh["breaks"], fresh["steps"])
