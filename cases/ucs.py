@@ -440,7 +440,8 @@ def add_parser(sub):
     p.add_argument("--strain-rate", type=float, default=STRAIN_RATE, help="axial strain rate, 1/s (default %(default)g)")
     p.add_argument("--strain-limit", type=float, default=1.2e-3, help="stop at this axial strain")
     p.add_argument("--local-damping", type=float, default=0.7, help="Cundall coefficient (default %(default)g)")
-    p.add_argument("--platen-friction", type=float, default=0.3, help="steel platens: interface mu")
+    p.add_argument("--platen-friction", type=float, default=None,
+                   help="steel platens: interface mu (default 0.3; refused without platens)")
     p.add_argument("--safety", type=float, default=0.8,
                    help="time step as a fraction of the critical one, in (0, 1] (default %(default)g)")
     p.add_argument("--seed", type=int, default=1)
@@ -465,8 +466,12 @@ def add_parser(sub):
 
 
 def run(args) -> dict:
+    if args.platen_friction is not None and args.platens == "none":
+        raise checks.InputError(f"platen_friction={args.platen_friction!r} applies to steel platens only "
+                                "(--platens steel); without platens the ends are set by --top")
+    friction = 0.3 if args.platen_friction is None else args.platen_friction
     kw = dict(particles=args.particles, platens=args.platens, strain_limit=args.strain_limit, seed=args.seed,
-              local_damping=args.local_damping, platen_friction=args.platen_friction, top=args.top,
+              local_damping=args.local_damping, platen_friction=friction, top=args.top,
               records=args.records, hold=args.hold, safety=args.safety)
     if args.seeds or args.replicas != 1:
         seed = kw.pop("seed")

@@ -39,6 +39,13 @@ def test_cli_refuses_a_time_step_safety_outside_0_1(safety, tmp_path, capsys):
     assert f"safety={float(safety)}" in capsys.readouterr().err
 
 
+def test_cli_refuses_platen_friction_without_platens(tmp_path, capsys):
+    from cases import cli
+
+    assert cli.main(["ucs", "--particles", "200", "--platen-friction", "0.5", "--out", str(tmp_path)]) == 2
+    assert "platen_friction=0.5 applies to steel platens only" in capsys.readouterr().err
+
+
 def test_analyse_bisects_p1_to_the_break(tmp_path):
     from cases.ucs import analyse
 
