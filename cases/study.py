@@ -38,9 +38,12 @@ FIDELITY = {
     },
 }
 PARTS = ("reference", "calibrate", "ucs", "gf")
-PAPER = {"reference": {"energy": 0.151}, "calibrate": {"fit_a": 9.13, "fit_b": -2.55, "fit_r2": 0.967,
-                                                        "coordination_at_alpha_1": 5.0},
-         "ucs": {"fracture_degree": 0.042, "crack_angle_deg": 64.0, "report_strain": 258e-6}}
+PAPER = {"reference": {"specimen_elements": 91612, "energy": 0.151},
+         "calibrate": {"runs": 36, "fit_a": 9.13, "fit_b": -2.55, "fit_r2": 0.967, "coordination_at_alpha_1": 5.0,
+                       "max_error_uncorrected": 0.10},
+         "ucs": {"particles": 13097, "youngs_modulus": 30e9, "poisson_ratio": 0.22, "fracture_degree": 0.042,
+                 "crack_angle_deg": 64.0, "report_strain": 258e-6, "penetration": [1.53, 1.69],
+                 "angle_to_mohr_coulomb_deg": 4.0}}
 
 
 def add_parser(sub):
@@ -71,44 +74,56 @@ def report(results: dict, fidelity: str, wall: float) -> str:
     lines = [f"# brittle study ({fidelity})", "", f"Total wall time {wall:.0f} s. Command: "
              f"`brittle study --fidelity {fidelity}`. Every part's JSON is in study.json and its files under "
              "the part's folder.", ""]
-    r = results.get("reference")
+    def done(part):  # the part's result, None where it did not run or failed (reported below)
+        r = results.get(part)
+        return r if r and "error" not in r else None
+
+    P = PAPER
+    r = done("reference")
     if r:
         lines += ["## FE reference", "", "| quantity | brittle | paper |", "|---|---|---|",
-                  _row("specimen elements", r["specimen_elements"], 91612),
-                  _row("specimen energy (J/m)", r["energy"], 0.151), _row("closed form (J/m)", r["analytic"], None),
+                  _row("specimen elements", r["specimen_elements"], P["reference"]["specimen_elements"]),
+                  _row("specimen energy (J/m)", r["energy"], P["reference"]["energy"]),
+                  _row("closed form (J/m)", r["analytic"], None),
                   _row("interface", r.get("interface"), "steel plates"), ""]
-    c = results.get("calibrate")
+    c, pc = done("calibrate"), P["calibrate"]
     if c:
         lines += ["## Calibration (strain-energy equivalence)", "", "| quantity | brittle | paper |", "|---|---|---|",
-                  _row("runs", c["runs"], 36), _row("fit a (N·m)", c["fit_a"], 9.13), _row("fit b", c["fit_b"], -2.55),
-                  _row("R²", c["fit_r2"], 0.967), _row("rival law R²", c.get("rival_r2"), None),
-                  _row("N̄ at α = 1", c["coordination_at_alpha_1"], 5.0),
-                  _row("max error before correction", c["max_error_uncorrected"], 0.10),
+                  _row("runs", c["runs"], pc["runs"]), _row("fit a (N·m)", c["fit_a"], pc["fit_a"]),
+                  _row("fit b", c["fit_b"], pc["fit_b"]),
+                  _row("R²", c["fit_r2"], pc["fit_r2"]), _row("rival law R²", c.get("rival_r2"), None),
+                  _row("N̄ at α = 1", c["coordination_at_alpha_1"], pc["coordination_at_alpha_1"]),
+                  _row("max error before correction", c["max_error_uncorrected"], pc["max_error_uncorrected"]),
                   _row("max error after correction", c["max_error_corrected"], None),
                   _row("max error held-out", c.get("max_error_heldout"), None), "",
                   "![energy](calibrate/energy_vs_coordination.png) ![alpha](calibrate/alpha_vs_coordination.png)", ""]
-    u = results.get("ucs")
+    u, pu = done("ucs"), P["ucs"]
     if u:
+        theta = u["mohr_coulomb_angle_deg"]
         lines += ["## Uniaxial compression", "", "| quantity | brittle | paper |", "|---|---|---|",
-                  _row("particles", u["particles"], 13097), _row("peak stress (MPa)", u["peak_stress"] / 1e6, None),
+                  _row("particles", u["particles"], pu["particles"]),
+                  _row("peak stress (MPa)", u["peak_stress"] / 1e6, None),
                   _row("strain at peak (µε)", u["strain_at_peak"] * 1e6, None),
-                  _row("Young's modulus (GPa)", u["youngs_modulus"] / 1e9, 30.0),
-                  _row("Poisson ratio", u["poisson_ratio"], 0.22),
-                  _row("report strain P1 (µε)", None if u["report_strain"] is None else u["report_strain"] * 1e6, 258),
-                  _row("fracture degree D", u["fracture_degree"], 0.042),
+                  _row("Young's modulus (GPa)", u["youngs_modulus"] / 1e9, pu["youngs_modulus"] / 1e9),
+                  _row("Poisson ratio", u["poisson_ratio"], pu["poisson_ratio"]),
+                  _row("report strain P1 (µε)", None if u["report_strain"] is None else u["report_strain"] * 1e6,
+                       pu["report_strain"] * 1e6),
+                  _row("fracture degree D", u["fracture_degree"], pu["fracture_degree"]),
                   _row("D tensile / shear", f"{u['fracture_degree_tensile']:.3g} / {u['fracture_degree_shear']:.3g}",
                        None),
                   _row("through-going (x, y)", u["through_going"], "yes"),
                   _row("a crack cuts the specimen (P1 criterion)", "yes" if u.get("cut") else "no", "yes"),
-                  _row("penetration (x, y)", [round(v, 3) for v in u["penetration"]], [1.53, 1.69]),
-                  _row("band angle, strongest band (deg)", u.get("band_angle_deg"), 64.0),
-                  _row("crack angle, covariance of the largest cluster (deg)", u["crack_angle_deg"], 64.0),
-                  _row("Mohr–Coulomb band angle 45° + φ/2 (deg)", "60 or 120", "60"),
-                  _row("band angle to Mohr–Coulomb (deg)", u.get("angle_to_mohr_coulomb_deg"), 4.0),
+                  _row("penetration (x, y)", [round(v, 3) for v in u["penetration"]], pu["penetration"]),
+                  _row("band angle, strongest band (deg)", u.get("band_angle_deg"), pu["crack_angle_deg"]),
+                  _row("crack angle, covariance of the largest cluster (deg)", u["crack_angle_deg"],
+                       pu["crack_angle_deg"]),
+                  _row("Mohr–Coulomb band angle 45° + φ/2 (deg)", f"{theta:g} or {180 - theta:g}", "60"),
+                  _row("band angle to Mohr–Coulomb (deg)", u.get("angle_to_mohr_coulomb_deg"),
+                       pu["angle_to_mohr_coulomb_deg"]),
                   _row("energy ledger residual", u["energy_residual"], None), "",
                   "![stress-strain](ucs/stress_strain.png) ![fracture map](ucs/fracture_map.png) "
                   "![rose](ucs/rose.png)", ""]
-    g = results.get("gf")
+    g = done("gf")
     if g:
         lines += ["## Fracture-energy back-analysis", "", "| quantity | brittle | target |", "|---|---|---|",
                   _row("G_f found (J/m²)", g["gf"], g.get("synthetic_gf")), _row("error", g.get("gf_error"), 0.05),
@@ -131,9 +146,7 @@ def run(args) -> dict:
         print(f"[study] {part} ({args.fidelity}) ...", file=sys.stderr, flush=True)
         try:
             results[part] = run_part(part, FIDELITY[args.fidelity][part], out)
-        except Exception as exc:  # a failed part is reported, the others still run
-            if isinstance(exc, KeyboardInterrupt):
-                raise
+        except Exception as exc:  # a failed part is reported, the others still run (Ctrl-C is not caught)
             results[part] = {"error": f"{type(exc).__name__}: {exc}"}
         write_json(out / "study.json", {"fidelity": args.fidelity, "paper": PAPER, "parts": results})
     wall = time.perf_counter() - t0
