@@ -223,7 +223,7 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
     Free DOF (free_minv = 1/m; 0 on boundary DOFs): v+ = v- + dt (F + m g + F_d)/m with
     local damping F_d = -a |F| sgn(v-) and viscous damping F_d = -c m v-; gravity work
     m g dx. Boundary DOFs (bk, bp: component and particle) are supported/prescribed (v+ =
-    ramp vpres, reaction R = m (v+ - v-)/dt - F) or carry an applied load fext; their
+    ramp vpres, reaction R = m (v+ - v-)/dt - F) or carry an applied load ramp fext; their
     work is the trapezoid of the external force (fext + R) over the last interval, with
     the reaction before the release of broken bonds (fr) at its end; x += dt v+. Kinetic
     energy at the full step is the leapfrog invariant 1/2 m v- v+; its change over a step,
@@ -265,7 +265,7 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
         p = bp[e]
         vm = v[k, p]
         mass = m[k, p]
-        fk = f[k, p] + fext[k, p] + mass * (gx if k == 0 else (gy if k == 1 else 0.0))
+        fk = f[k, p] + ramp * fext[k, p] + mass * (gx if k == 0 else (gy if k == 1 else 0.0))
         if fixed[k, p]:
             vp = ramp * vpres[k, p]
             fb = mass * (vp - vm) / dt - f[k, p]  # fext + m g + reaction
@@ -273,7 +273,7 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
         else:
             fd = _damping_force(vm, fk, mass, local_damping, viscous_damping)
             vp = vm + dt * (fk + fd) / mass
-            fb = fk - f[k, p]  # fext + m g
+            fb = fk - f[k, p]  # ramp fext + m g
             w += 0.5 * (fb_prev[k, p] + fb) * dx_prev[k, p]
             dd -= fd * 0.5 * dt * (vm + vp)
             if k < 2:

@@ -160,3 +160,17 @@ def test_ramp_in_seconds_uses_the_scene_time_step(pack, model):
         scene(pack, model, loading=Velocity(-0.01, 10, T))
     with pytest.raises(InputError, match="ramp_time=-1"):
         scene(pack, model, loading=Pressure(1e6, ramp_time=-1.0))
+
+
+def test_pressure_on_the_top_particles_is_ramped(pack):
+    """Without platens the top particles carry the pressure as loads; they ramp like a
+    prescribed velocity (ramp_factor), so the first step moves them by ramp(0) of it."""
+    from dem import kernels as kr
+
+    N = 400
+    run = Scene(pack, Material(E=30e9, nu=0.25), platens=None, loading=Pressure(1e6, ramp_steps=N)).build()
+    top = run.top_particles
+    full = run.dem.fext[1, top].copy()
+    run.run(1)  # from rest and (all but round-off) stress free: the load acts alone in the first step
+    expected = run.dt * kr.ramp_factor(0, N) * full / run.dem.m[1, top]
+    assert np.allclose(run.dem.v[1, top], expected, rtol=1e-6, atol=0.0)  # unramped: N times more
