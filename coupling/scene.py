@@ -388,11 +388,9 @@ class CoupledRun:
                 sim.material.mu, EV,
                 sim.ledger, sim.diag, sim.r, PP, PBC, pl.q0, pl.fext0, pl.K_arrays, pl.dynamic,
                 pl.ledger, pl.diag, I, self.mu_i, self.iout)
-            sim.step_count += done
-            sim.time += done * self.dt
             nsteps -= done
             rebuilds = sim.rebuilds
-            sim.after_chunk(status)  # raises on NOT_FINITE / BLOWUP with the diagnosis
+            sim.after_chunk(done, self.dt, status)  # raises on NOT_FINITE / BLOWUP with the diagnosis
             if sim.rebuilds != rebuilds:
                 self.iface = self._interface_contacts(sim.skin, self.iface)
                 self._qs_solver = None

@@ -135,12 +135,18 @@ class Simulation:
         cap = max(bonds.n, 1)
         self.ev_int = np.zeros((cap, 3), dtype=np.int64)
         self.ev_flt = np.zeros((cap, EV_FLT_SIZE))
+        self.break_time = np.full(cap, np.nan)  # time of each break, booked per chunk (after_chunk)
+        self._timed = 0
         self.bond_model = checks.choice("bond_model", bond_model, tuple(BOND_MODELS))
         self.fracture_correction = bool(fracture_correction)
         self.drain = checks.in_range("drain", drain, 0.0, 1.0, lo_open=True)
         if (self.fracture_correction or bond_model == "softening") and not np.all(bonds.gf > 0):
             raise checks.InputError("fracture_correction and bond_model='softening' need a fracture energy "
                                     f"G_f > 0 on every bond (Material.fracture_energy), got min {bonds.gf.min()!r}")
+        if self.fracture_correction and bond_model == "softening":
+            raise checks.InputError("fracture_correction=True with bond_model='softening': the correction is for "
+                                    "the brittle bond; the softening bond dissipates G_f A_c by its envelope "
+                                    "(use one of them)")
         if bond_model == "softening" and not np.all(np.isfinite(bonds.sigma_t)):
             raise checks.InputError("bond_model='softening' needs a finite tensile strength on every bond")
         order = np.argsort(np.concatenate([bonds.i, bonds.j]), kind="stable")
@@ -332,17 +338,22 @@ class Simulation:
                 self.dx_limit,
                 B, C, FR, self.material.mu, EV,
                 self.ledger, self.diag)
-            self.step_count += done
-            self.time += done * self.dt
             nsteps -= done
-            self.after_chunk(status)
+            self.after_chunk(done, self.dt, status)
 
     def energy_now(self) -> float:
         """Stored plus kinetic energy now [J], velocities as set (the watchdog's base)."""
         return float(self.ledger[kr.U_BOND] + self.ledger[kr.U_CONTACT] + 0.5 * np.sum(self.m * self.v ** 2))
 
-    def after_chunk(self, status):
-        """Act on a kernel status: diagnose a blow-up, rebuild a stale contact list."""
+    def after_chunk(self, done, dt, status):
+        """Book a chunk of `done` steps of `dt` (step count, clock, the time of each break in
+        it: the time at the start of its step), then act on the kernel status: diagnose a
+        blow-up, rebuild a stale contact list."""
+        k = int(self.ev_count[0])
+        self.break_time[self._timed:k] = self.time + (self.ev_int[self._timed:k, 1] - self.step_count) * dt
+        self._timed = k
+        self.step_count += done
+        self.time += done * dt
         if status in (kr.NOT_FINITE, kr.BLOWUP, kr.RUNAWAY):
             raise SimulationError(self.diagnose(status))
         if status == kr.REBUILD:  # a disc drifted drift_limit since the last search
@@ -380,7 +391,7 @@ class Simulation:
 
     # ----- checkpoints --------------------------------------------------------
     STATE = ("q", "v", "f", "f_released", "fext", "fixed", "vpres", "fb_prev", "dx_prev", "ledger", "diag",
-             "ev_int", "ev_flt", "ev_count", "owed", "q_ref")
+             "ev_int", "ev_flt", "ev_count", "break_time", "owed", "q_ref")
     BOND_STATE = ("kn", "ks", "us", "state", "w", "sigma_t", "cohesion", "tan_phi", "gf")
 
     def state(self) -> dict:
@@ -395,6 +406,8 @@ class Simulation:
 
     def load_state(self, d: dict) -> None:
         for k in self.STATE + tuple(f"bond_{k}" for k in self.BOND_STATE):
+            if k not in d:
+                raise checks.InputError(f"checkpoint lacks {k}: it was written by another version of brittle")
             current = getattr(self, k) if not k.startswith("bond_") else getattr(self.bonds, k[5:])
             if np.shape(d[k]) != current.shape:
                 raise checks.InputError(f"checkpoint array {k} has shape {np.shape(d[k])}, the run has "
@@ -405,6 +418,7 @@ class Simulation:
         self.rebuilds, self.ramp_steps = int(d["rebuilds"]), int(d["ramp_steps"])
         self.local_damping = float(d["local_damping"])
         self.dt = float(d["dt"])
+        self._timed = int(self.ev_count[0])
 
     # ----- results ------------------------------------------------------------
     def energy(self) -> dict:
@@ -436,7 +450,7 @@ class Simulation:
     def breaks(self) -> BreakRecord:
         k = int(self.ev_count[0])
         ei, ef = self.ev_int[:k], self.ev_flt[:k]
-        return BreakRecord(bond=ei[:, 0].copy(), step=ei[:, 1].copy(), time=ei[:, 1] * self.dt,
+        return BreakRecord(bond=ei[:, 0].copy(), step=ei[:, 1].copy(), time=self.break_time[:k].copy(),
                            mode=ei[:, 2].copy(), x=ef[:, EV_X].copy(), y=ef[:, EV_Y].copy(),
                            area=self.bonds.area[ei[:, 0]], energy=ef[:, EV_STORED].copy(),
                            released=ef[:, EV_RELEASED].copy())

@@ -105,6 +105,27 @@ def test_tensile_break_at_strength():
     assert abs(e["residual"]) < 1e-8 * e["boundary_work"]
 
 
+def test_break_time_is_the_clock_at_its_step_when_dt_changed():
+    """A break's time is the clock at the start of its step, also after the time step
+    changed (dynamic relaxation shrinks it meanwhile): not step x the current dt."""
+    mat = Material(E=30e9, nu=0.25, tensile_strength=3e6, cohesion=1e9)
+    sim, b = pair(material=mat, contacts=False)
+    sim.fix(0)
+    v = 1e-3
+    sim.fix(1, velocity=v, dofs=("x",))
+    sim.fix(1, dofs=("y", "theta"))
+    dt0 = sim.dt
+    to_break = mat.tensile_strength * b.area[0] / b.kn[0] / v  # time until the strength is reached
+    sim.run(int(0.5 * to_break / dt0))
+    t_half, s_half = sim.time, sim.step_count
+    sim.dt = 0.5 * dt0
+    sim.run(int(1.2 * to_break / sim.dt))
+    brk = sim.breaks()
+    assert brk.step.size == 1
+    assert brk.time[0] == pytest.approx(t_half + (brk.step[0] - s_half) * 0.5 * dt0, rel=1e-12)
+    assert brk.time[0] == pytest.approx(to_break, rel=0.01)
+
+
 @pytest.mark.parametrize("sigma_n", [0.0, 2e6, 5e6])
 def test_shear_break_at_mohr_coulomb_then_sliding(sigma_n):
     mat = Material(E=30e9, nu=0.25, tensile_strength=1e9, cohesion=3e6, friction_angle=30.0)

@@ -160,3 +160,5 @@ def test_fracture_options_need_a_fracture_energy():
         chain(2, Material(**STRENGTH), bond_model="softening")
     with pytest.raises(InputError, match="bond_model"):
         chain(2, Material(**STRENGTH, fracture_energy=1.0), bond_model="plastic")
+    with pytest.raises(InputError, match="fracture_correction=True with bond_model='softening'"):
+        chain(2, Material(**STRENGTH, fracture_energy=1.0), bond_model="softening", fracture_correction=True)
