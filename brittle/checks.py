@@ -10,7 +10,8 @@ class InputError(ValueError):
     """Bad input: the message names the parameter, the value and the allowed range."""
 
 
-def _finite(name: str, value) -> float:
+def finite(name: str, value) -> float:
+    """Return float(value) if it is a finite number (not a bool or a string), else raise InputError."""
     if isinstance(value, (bool, np.bool_, str, bytes)):  # float() would take True or "3"
         raise InputError(f"{name}={value!r} is not a number")
     try:
@@ -24,14 +25,14 @@ def _finite(name: str, value) -> float:
 
 def positive(name: str, value) -> float:
     """Return float(value) if > 0, else raise InputError."""
-    v = _finite(name, value)
+    v = finite(name, value)
     if v <= 0.0:
         raise InputError(f"{name}={value!r} must be > 0")
     return v
 
 
 def non_negative(name: str, value) -> float:
-    v = _finite(name, value)
+    v = finite(name, value)
     if v < 0.0:
         raise InputError(f"{name}={value!r} must be >= 0")
     return v
@@ -39,7 +40,7 @@ def non_negative(name: str, value) -> float:
 
 def in_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=False) -> float:
     """Return float(value) if it lies in the interval [lo, hi] (ends open on request)."""
-    v = _finite(name, value)
+    v = finite(name, value)
     below = v <= lo if lo_open else v < lo
     above = v >= hi if hi_open else v > hi
     if below or above:

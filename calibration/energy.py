@@ -81,6 +81,10 @@ def reference_key(scene: Scene, elements: int = DEFAULT_ELEMENTS) -> ReferenceKe
     if not isinstance(scene.loading, Pressure):
         raise checks.InputError(f"loading={scene.loading!r}: the energy equivalence needs a Pressure load")
     p, m, pl = scene.packing, scene.material, scene.platens
+    if pl is not None and pl.model == "rigid":
+        raise checks.InputError("platens model='rigid': the FE reference models elastic steel platens; use "
+                                "'fe-static' or 'fe-dynamic', or compare a frictionless rigid set-up with the "
+                                "closed form (fem.reference.analytic_energy)")
     if pl is None:
         return ReferenceKey(p.width, p.height, scene.loading.value, m.E, m.nu, "none", elements, m.thickness)
     return ReferenceKey(p.width, p.height, scene.loading.value, m.E, m.nu, FE_INTERFACE[scene.interface],

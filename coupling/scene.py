@@ -29,6 +29,14 @@ from dem.packing import Packing
 from dem.simulation import LEDGER_KEYS, Simulation, boundary_dofs, relax
 
 
+def _check_ramp(load):
+    checks.positive_int("ramp_steps", load.ramp_steps, minimum=0)
+    checks.non_negative("ramp_time", load.ramp_time)
+    if load.ramp_steps and load.ramp_time:
+        raise checks.InputError(f"ramp_steps={load.ramp_steps!r} and ramp_time={load.ramp_time!r}: "
+                                "give the ramp in steps or in seconds, not both")
+
+
 @dataclass(frozen=True)
 class Pressure:
     """Uniform pressure [Pa, > 0 compresses] on the top platen's outer face (or on the
@@ -38,6 +46,11 @@ class Pressure:
     ramp_steps: int = 0
     ramp_time: float = 0.0
 
+    def __post_init__(self):
+        if checks.finite("value", self.value) == 0.0:
+            raise checks.InputError("value=0.0: a Pressure load needs a non-zero pressure (> 0 compresses)")
+        _check_ramp(self)
+
 
 @dataclass(frozen=True)
 class Velocity:
@@ -46,6 +59,10 @@ class Velocity:
     value: float
     ramp_steps: int = 0
     ramp_time: float = 0.0
+
+    def __post_init__(self):
+        checks.finite("value", self.value)
+        _check_ramp(self)
 
 
 @dataclass(frozen=True)
@@ -164,12 +181,7 @@ class CoupledRun:
     # ----- set-up -------------------------------------------------------------
     def _ramp_steps(self, load) -> int:
         """The load ramp in steps: load.ramp_steps, or int(load.ramp_time / dt)."""
-        steps = checks.positive_int("ramp_steps", load.ramp_steps, minimum=0)
-        seconds = checks.non_negative("ramp_time", load.ramp_time)
-        if steps and seconds:
-            raise checks.InputError(f"ramp_steps={load.ramp_steps!r} and ramp_time={load.ramp_time!r}: "
-                                    "give the ramp in steps or in seconds, not both")
-        return steps or int(seconds / self.dt)
+        return int(load.ramp_steps) or int(load.ramp_time / self.dt)
 
     def _particle_supports(self, gap):
         """No platens: normal constraint on the bottom particles (one pinned in x) and the
@@ -426,7 +438,9 @@ class CoupledRun:
         fl = ramp * pl.fext0[:2].T.ravel()
         u_old = pl.displacement[:2].T.ravel()
         du = np.zeros_like(u_old)
-        du[held] = ramp * pl.vpres[:2].T.ravel()[held] * self.dt * nsteps
+        # the prescribed motion over the chunk's steps, each at its own ramp factor
+        moved = sum(kr.ramp_factor(s, self.ramp_steps) for s in range(self.dem.step_count - nsteps, self.dem.step_count))
+        du[held] = pl.vpres[:2].T.ravel()[held] * self.dt * moved
         rhs = f_if + fl - pl.K @ u_old
         du[free] = self._qs_solver.solve(rhs[free] - self._qs_A_fp @ du[held])
         u = u_old + du

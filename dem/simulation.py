@@ -61,6 +61,11 @@ def relax(sim, advance, ratio, tol, max_steps, check_every, local_damping, min_s
     until ratio() < tol after more than min_steps; the stable step is shrunk for the
     damping meanwhile (damped_dt_crit). Returns the steps taken."""
     checks.positive("tol", tol)
+    check_every = checks.positive_int("check_every", check_every)
+    max_steps = checks.positive_int("max_steps", max_steps)
+    if max_steps <= min_steps:
+        raise checks.InputError(f"max_steps={max_steps} must exceed the {min_steps} steps a relaxation "
+                                "takes at least (the load ramp, one check)")
     saved, saved_dt = sim.local_damping, sim.dt
     sim.local_damping = local_damping
     sim._dt = min(saved_dt, 0.95 * sim.damped_dt_crit)
@@ -166,7 +171,7 @@ class Simulation:
             self.rebuild_contacts()
         self.dt_crit, self._limiting_dof = self.critical_timestep()
         self._dt = None
-        if dt is not None and np.isfinite(dt):
+        if dt is not None and dt != np.inf:  # None or inf: the default step; anything else is checked
             self.dt = dt
         elif np.isfinite(self.dt_crit):
             self.dt = self.damped_dt_crit * checks.in_range("safety", safety, 0.0, 1.0, lo_open=True)
@@ -200,10 +205,11 @@ class Simulation:
 
     def idle_frequency(self) -> np.ndarray:
         """omega^2 per DOF (N*3) of a free disc meeting one contact of the stiffest kind
-        (2 E t, the platen interface's): 4 E t / m; zero when contacts are off."""
+        (2 E t, the platen interface's, or a disc contact with contact_stiffness_factor > 1):
+        4 E t max(1, factor) / m; zero when contacts are off."""
         if not self.contacts:
             return np.zeros(3 * self.n)
-        k = 2.0 * self.material.E * self.material.thickness
+        k = 2.0 * self.material.E * self.material.thickness * max(1.0, self.contact_stiffness_factor)
         return (2.0 * k / self.m[0, :, None] * np.ones(3)).ravel()
 
     def critical_timestep(self):

@@ -72,6 +72,10 @@ def solve_supported(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, *, rtol: f
     Kff = K[free][:, free].tocsc()
     ff = f[free]
     fnorm = np.linalg.norm(ff)
+    stray = np.flatnonzero(held & ~fixed & (np.abs(f) > rtol * max(fnorm, np.abs(f).max())))
+    if stray.size:  # a load where nothing resists it: no static answer
+        raise MechanismError(f"static solve: particle {stray[0] // 3} carries a load on a DOF without stiffness "
+                             f"({['x', 'y', 'theta'][stray[0] % 3]}, {f[stray[0]]:.3g}); bond or support it")
     # one factorisation of K + eps I and iterative refinement against the plain K: exact
     # for a regular K, and dangling discs or rattlers (mechanisms no load drives) do not
     # need a second try

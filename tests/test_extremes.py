@@ -564,3 +564,35 @@ def test_fe_static_platens_close_the_ledger(pack200, ramp, bound, interface):
     assert finite(run)
     assert np.all(rec["damping_dissipation"] > 0)
     assert np.max(np.abs(rec["residual_fraction"])) < bound
+
+
+def test_loads_time_steps_and_relaxation_limits_are_checked(pack200):
+    """Bad loads, a non-finite time step, relaxation limits that cannot work, rigid platens
+    against the FE reference and a load on a DOF nothing resists: refused by name."""
+    from calibration.energy import reference_key
+    from dem import static
+
+    for bad, match in ((lambda: Pressure(0.0), "value=0.0"), (lambda: Velocity(math.nan), "value=nan"),
+                       (lambda: Pressure(1e6, ramp_steps=-1), "ramp_steps=-1"),
+                       (lambda: Velocity(-1.0, ramp_time=math.inf), "ramp_time=inf")):
+        with pytest.raises(InputError, match=match):
+            bad()
+    b = install_bonds(pack200.x, pack200.y, pack200.r, pack200.default_gap, ROCK.thickness)
+    baseline_stiffness(b, ROCK)
+    for dt in (math.nan, -math.inf, 0.0):
+        with pytest.raises(InputError, match="dt="):
+            Simulation(pack200.x, pack200.y, pack200.r, b, ROCK, dt=dt)
+    sim = Simulation(pack200.x, pack200.y, pack200.r, b, ROCK)
+    with pytest.raises(InputError, match="check_every=0"):
+        sim.relax(check_every=0)
+    with pytest.raises(InputError, match="max_steps=100 must exceed"):
+        sim.relax(max_steps=100, check_every=100)
+    rigid = calibration_scene(pack200, platens=PlatenSpec(model="rigid"), loading=Pressure(1e6))
+    with pytest.raises(InputError, match="model='rigid'"):
+        reference_key(rigid)
+    K = static.spring_stiffness(2, np.array([0.0, 1.0]), np.zeros(2), np.array([0]), np.array([1]),
+                                np.array([0.5]), np.array([1.0]), np.array([0.0]))
+    f = np.zeros(6)
+    f[2] = 1.0  # a moment on disc 0, whose rotation no shear spring resists (ks = 0)
+    with pytest.raises(static.MechanismError, match="particle 0 carries a load on a DOF without stiffness"):
+        static.solve_supported(K, f, np.array([True, True, False, False, True, True]))
