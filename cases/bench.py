@@ -8,8 +8,10 @@ bottom rows fixed, top rows pushed down at 1 m/s (the peers' benchmark scene,
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 from brittle import checks
+from brittle.atomic import write_json
 from cases.ucs import UCS_PARTICLES, UCS_RMAX, ucs_pack
 from dem.bonds import baseline_stiffness, install_bonds
 from dem.material import Material
@@ -60,9 +62,10 @@ def run(args) -> dict:
         from cases.trade import trade
 
         res = trade(args.out)
-        print(open(res["table"]).read())
+        print(Path(res["table"]).read_text())
         return {"trade_table": res["table"], "cases": len(res["rows"])}
     res = throughput(args.particles, args.steps, args.seed)
+    write_json(Path(args.out) / "bench.json", res)
     if not args.json:
         for k, v in res.items():
             print(f"{k:28s} {v:.6g}" if isinstance(v, float) else f"{k:28s} {v}")

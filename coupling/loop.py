@@ -36,7 +36,7 @@ def fe_internal(indptr, indices, data, pq, pq0, pf):
 @njit(**FAST)
 def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
                     drift_limit, q_ref, base, dx_limit, B, C, FR, mu, EV, ledger, diag, r,
-                    PP, PBC, pq0, pfext0, K, dynamic, pledger, pdiag, I, mu_i, iout):
+                    PP, PBC, pq0, K, dynamic, pledger, pdiag, I, mu_i, iout):
     """Up to nsteps coupled steps; returns (steps done, status) like dem's advance (the
     particles' stored energies measured at the last step). PP, PBC: platen nodes and
     their supports/loads (dem layout, dem.simulation.boundary_dofs); I: interface arrays
@@ -46,7 +46,6 @@ def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping,
     face_start, face_sign, fX0, fowner, cp, cf, g0, us, kn, ks, kinds = I
     bk = PBC[1]
     bp = PBC[2]
-    pfext = PBC[5]
     indptr, indices, data = K
     for s in range(nsteps):
         step = step0 + s
@@ -57,9 +56,7 @@ def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping,
         ramp = kr.ramp_factor(step, ramp_steps)
         if dynamic:
             pledger[P_STRAIN] = fe_internal(indptr, indices, data, pq, pq0, pf)
-            for e in range(bk.shape[0]):
-                pfext[bk[e], bp[e]] = ramp * pfext0[bk[e], bp[e]]
-            kr.integrate(pq, pv, pf, pfr, pm, PBC[0], bk, bp, PBC[3], PBC[4], pfext, PBC[6], PBC[7],
+            kr.integrate(pq, pv, pf, pfr, pm, PBC[0], bk, bp, PBC[3], PBC[4], PBC[5], PBC[6], PBC[7],
                          0.0, 0.0, ramp, dt, local_damping, viscous_damping, pledger, pdiag)
         kr.update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag)
         status = kr.step_status(ledger[kr.KINETIC] + pledger[kr.KINETIC], ledger[kr.W_EXT] + pledger[kr.W_EXT],

@@ -52,7 +52,7 @@ class PlatenSystem:
     q0: np.ndarray
     m: np.ndarray
     fixed: np.ndarray
-    fext0: np.ndarray                 # full applied nodal load (ramped in the loop)
+    fext0: np.ndarray                 # full applied nodal load (ramped by dem.kernels.integrate)
     K: sp.csr_matrix                  # 2 nn x 2 nn, DOF 2a + c (zero for rigid bodies)
     face_start: np.ndarray
     face_sign: np.ndarray
@@ -69,7 +69,6 @@ class PlatenSystem:
         self.v = np.zeros((3, nn))
         self.f = np.zeros((3, nn))
         self.fr = np.zeros((3, nn))
-        self.fext = np.zeros((3, nn))
         self.vpres = np.zeros((3, nn))
         self.fb_prev = np.zeros((3, nn))
         self.dx_prev = np.zeros((3, nn))

@@ -389,7 +389,7 @@ class CoupledRun:
             P, BC, B, C, FR, EV = sim.kernel_args()
             free_minv, bk, bp = boundary_dofs(pl.fixed, pl.fext0, pl.m)
             PP = (pl.q, pl.v, pl.f, pl.fr, pl.m)
-            PBC = (free_minv, bk, bp, pl.fixed, pl.vpres, pl.fext, pl.fb_prev, pl.dx_prev)
+            PBC = (free_minv, bk, bp, pl.fixed, pl.vpres, pl.fext0, pl.fb_prev, pl.dx_prev)  # ramped in integrate
             it = self.iface
             I = (pl.face_start, pl.face_sign, pl.fX0, pl.fowner, it["p"], it["face"], it["g0"], it["us"],
                  it["kn"], it["ks"], it["kind"])
@@ -398,7 +398,7 @@ class CoupledRun:
                 sim.local_damping, sim.viscous_damping, sim.drift_limit, sim.q_ref, self._energy_now(), sim.dx_limit,
                 B, C, FR,
                 sim.material.mu, EV,
-                sim.ledger, sim.diag, sim.r, PP, PBC, pl.q0, pl.fext0, pl.K_arrays, pl.dynamic,
+                sim.ledger, sim.diag, sim.r, PP, PBC, pl.q0, pl.K_arrays, pl.dynamic,
                 pl.ledger, pl.diag, I, self.mu_i, self.iout)
             nsteps -= done
             rebuilds = sim.rebuilds
@@ -540,7 +540,7 @@ class CoupledRun:
                      local_damping, min_steps=max(check_every, self.ramp_steps))
 
     # ----- checkpoints --------------------------------------------------------
-    PLATEN_STATE = ("q", "v", "f", "fr", "fext", "vpres", "fb_prev", "dx_prev", "ledger", "diag")
+    PLATEN_STATE = ("q", "v", "f", "fr", "vpres", "fb_prev", "dx_prev", "ledger", "diag")
 
     def save_checkpoint(self, path) -> Path:
         """All evolving state (particles, bonds, contacts, breaks, platens, interface) to an

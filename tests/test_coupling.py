@@ -174,3 +174,17 @@ def test_pressure_on_the_top_particles_is_ramped(pack):
     run.run(1)  # from rest and (all but round-off) stress free: the load acts alone in the first step
     expected = run.dt * kr.ramp_factor(0, N) * full / run.dem.m[1, top]
     assert np.allclose(run.dem.v[1, top], expected, rtol=1e-6, atol=0.0)  # unramped: N times more
+
+
+def test_pressure_on_a_dynamic_platen_is_ramped_once(pack):
+    """The top platen's nodal load ramps like the particles' (integrate applies ramp_factor
+    to it; a second ramp in the coupled loop once made it ramp squared)."""
+    from dem import kernels as kr
+
+    N = 300
+    run = scene(pack, "fe-dynamic", loading=Pressure(1e6, ramp_steps=N))
+    pl = run.pl
+    loaded = np.nonzero(pl.fext0 != 0.0)
+    run.run(1)  # from rest: the undeformed platen's nodes feel only the load in the first step
+    expected = run.dt * kr.ramp_factor(0, N) * pl.fext0[loaded] / pl.m[loaded]
+    assert np.allclose(pl.v[loaded], expected, rtol=1e-6, atol=0.0)

@@ -1,0 +1,15 @@
+"""brittle bench: the throughput measurement's JSON (issue 3's keys), printed and written."""
+import json
+
+
+def test_bench_prints_and_writes_the_throughput(tmp_path, capsys):
+    from cases import cli
+
+    assert cli.main(["bench", "--particles", "500", "--steps", "20", "--out", str(tmp_path), "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    written = json.loads((tmp_path / "bench.json").read_text())
+    for k in ("particles", "bonds", "steps", "seconds_per_step", "bond_updates_per_second",
+              "particle_steps_per_second"):
+        assert k in printed and k in written
+    assert printed["particles"] == 500 and printed["steps"] == 20
+    assert printed["bond_updates_per_second"] == written["bond_updates_per_second"] > 0
