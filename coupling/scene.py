@@ -26,7 +26,7 @@ from dem import static
 from dem.bonds import STIFFNESS_RULES, baseline_stiffness, coordination_stiffness, install_bonds
 from dem.material import Material
 from dem.packing import Packing
-from dem.simulation import LEDGER_KEYS, Simulation, boundary_dofs, relax
+from dem.simulation import LEDGER_KEYS, Simulation, boundary_dofs, force_ratio, relax
 
 
 def _check_ramp(load):
@@ -158,7 +158,7 @@ class CoupledRun:
         if not np.isfinite(self.dt_crit):
             raise checks.InputError("no spring and no possible contact: the scene has no time scale "
                                     "(enable contacts or add bonds)")
-        self.dem.dt_crit = self.dt_crit
+        self.dem.dt_crit, self.dem.limiting_dof = self.dt_crit, limit
         self.dt = checks.in_range("safety", scene.safety, 0.0, 1.0, lo_open=True) * self.dem.damped_dt_crit
         self.ramp_steps = 0 if self.servo else self._ramp_steps(load)
         self.dem.ramp_steps = self.ramp_steps
@@ -264,7 +264,6 @@ class CoupledRun:
         n3 = 3 * sim.n
         if all_pairs:
             c = sim.contact_arrays
-            sel = np.ones(b.n, bool)
             i, j = np.concatenate([b.i, c["i"]]), np.concatenate([b.j, c["j"]])
             ratio = np.concatenate([b.ratio_i, c["ratio"]])
             kn, ks = np.concatenate([b.kn, c["kn"]]), np.concatenate([b.ks, c["ks"]])
@@ -402,7 +401,8 @@ class CoupledRun:
                 pl.ledger, pl.diag, I, self.mu_i, self.iout)
             nsteps -= done
             rebuilds = sim.rebuilds
-            sim.after_chunk(done, self.dt, status)  # raises on NOT_FINITE / BLOWUP with the diagnosis
+            totals = (sim.ledger[kr.KINETIC] + pl.ledger[kr.KINETIC], sim.ledger[kr.W_EXT] + pl.ledger[kr.W_EXT])
+            sim.after_chunk(done, self.dt, status, totals)  # raises on NOT_FINITE / BLOWUP with the diagnosis
             if sim.rebuilds != rebuilds:
                 self.iface = self._interface_contacts(sim.skin, self.iface)
                 self._qs_solver = None
@@ -529,9 +529,7 @@ class CoupledRun:
             if self.pl.dynamic:
                 unb += self.pl.diag[kr.SUM_UNBALANCED]
                 nfree += self.pl.diag[kr.N_FREE]
-        if nfree == 0 or pair == 0:
-            return 0.0
-        return (unb / nfree) / (pair / max(npair, 1))
+        return force_ratio(unb, nfree, pair, npair)
 
     def relax(self, tol=1e-5, *, max_steps=2_000_000, check_every=200, local_damping=0.7):
         """Dynamic relaxation (Cundall local damping on particles and platen nodes) until the

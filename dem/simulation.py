@@ -56,6 +56,15 @@ def boundary_dofs(fixed, fext, m):
     return np.where(boundary, 0.0, 1.0 / m), bk.astype(np.int64), bp.astype(np.int64)
 
 
+def force_ratio(unbalanced, n_free, pair, n_pairs) -> float:
+    """Unbalanced-force ratio: the mean unbalanced force per free translational DOF (|F_x|
+    or |F_y|, each counted) over the mean pair force (|F_n| + |F_s| per pair); 0 without
+    free DOFs or pair forces."""
+    if n_free == 0 or pair == 0:
+        return 0.0
+    return (unbalanced / n_free) / (pair / max(n_pairs, 1))
+
+
 def relax(sim, advance, ratio, tol, max_steps, check_every, local_damping, min_steps):
     """Advance `sim` (a Simulation) with local damping in chunks of check_every steps
     until ratio() < tol after more than min_steps; the stable step is shrunk for the
@@ -169,7 +178,8 @@ class Simulation:
         self.q_ref = self.q.copy()
         if contacts:
             self.rebuild_contacts()
-        self.dt_crit, self._limiting_dof = self.critical_timestep()
+        # the DOF that bounds dt_crit: 3 per particle first, then any a coupling adds (platens)
+        self.dt_crit, self.limiting_dof = self.critical_timestep()
         self._dt = None
         if dt is not None and dt != np.inf:  # None or inf: the default step; anything else is checked
             self.dt = dt
@@ -194,8 +204,12 @@ class Simulation:
                                                         f"undamped dt_crit = {self.dt_crit:.6g} s)")
             raise checks.InputError(
                 f"dt={value:.6g} s exceeds the critical time step dt_crit={limit:.6g} s{extra} "
-                f"(limited by particle {self._limiting_dof // 3}); use dt <= dt_crit")
+                f"(limited by {self._limit_name()}); use dt <= dt_crit")
         self._dt = value
+
+    def _limit_name(self) -> str:
+        dof = int(self.limiting_dof)
+        return f"particle {dof // 3}" if dof < 3 * self.n else f"coupled DOF {dof - 3 * self.n} (a platen node's)"
 
     @property
     def damped_dt_crit(self) -> float:
@@ -351,28 +365,31 @@ class Simulation:
         """Stored plus kinetic energy now [J], velocities as set (the watchdog's base)."""
         return float(self.ledger[kr.U_BOND] + self.ledger[kr.U_CONTACT] + 0.5 * np.sum(self.m * self.v ** 2))
 
-    def after_chunk(self, done, dt, status):
+    def after_chunk(self, done, dt, status, totals=None):
         """Book a chunk of `done` steps of `dt` (step count, clock, the time of each break in
         it: the time at the start of its step), then act on the kernel status: diagnose a
-        blow-up, rebuild a stale contact list."""
+        blow-up (`totals`: the kinetic energy and boundary work the check used, where a
+        coupling adds its own), rebuild a stale contact list."""
         k = int(self.ev_count[0])
         self.break_time[self._timed:k] = self.time + (self.ev_int[self._timed:k, 1] - self.step_count) * dt
         self._timed = k
         self.step_count += done
         self.time += done * dt
         if status in (kr.NOT_FINITE, kr.BLOWUP, kr.RUNAWAY):
-            raise SimulationError(self.diagnose(status))
+            raise SimulationError(self.diagnose(status, totals))
         if status == kr.REBUILD:  # a disc drifted drift_limit since the last search
             self.rebuild_contacts()
 
-    def diagnose(self, status=kr.NOT_FINITE) -> str:
-        """Name the step, the fastest (or non-finite) particle and the likely cause."""
+    def diagnose(self, status=kr.NOT_FINITE, totals=None) -> str:
+        """Name the step, the fastest (or non-finite) particle and the likely cause (totals:
+        kinetic energy and boundary work of the blow-up check; default the particles')."""
+        kinetic, work = totals if totals is not None else (self.ledger[kr.KINETIC], self.ledger[kr.W_EXT])
         speed = np.hypot(self.v[0], self.v[1])
         bad = ~np.isfinite(speed) | ~np.isfinite(self.q[0]) | ~np.isfinite(self.q[1])
         p = int(np.flatnonzero(bad)[0]) if bad.any() else int(np.nanargmax(speed))
         what = {kr.NOT_FINITE: "non-finite velocities",
-                kr.BLOWUP: (f"kinetic energy {self.ledger[kr.KINETIC]:.3g} J above {kr.BLOWUP_FACTOR:g} x the energy "
-                            f"put in ({abs(self.ledger[kr.W_EXT]):.3g} J of boundary work): energy is being created"),
+                kr.BLOWUP: (f"kinetic energy {kinetic:.3g} J above {kr.BLOWUP_FACTOR:g} x the energy "
+                            f"put in ({abs(work):.3g} J of boundary work): energy is being created"),
                 kr.RUNAWAY: (f"a disc moved {float(self.diag[kr.MAX_SPEED]) * self.dt:.3g} m in one step, more than "
                              f"{kr.RUNAWAY_FRACTION:g} x the smallest radius")}[status]
         c = self.contact_arrays
@@ -436,12 +453,9 @@ class Simulation:
         return e
 
     def unbalanced_force_ratio(self) -> float:
-        """Mean unbalanced force on free translational DOFs over mean pair force
-        (force magnitudes as |F_x| + |F_y| and |F_n| + |F_s|)."""
+        """force_ratio of the last step's sums."""
         d = self.diag
-        if d[kr.N_FREE] == 0 or d[kr.SUM_PAIR_FORCE] == 0:
-            return 0.0
-        return (d[kr.SUM_UNBALANCED] / d[kr.N_FREE]) / (d[kr.SUM_PAIR_FORCE] / max(d[kr.N_PAIRS], 1))
+        return force_ratio(d[kr.SUM_UNBALANCED], d[kr.N_FREE], d[kr.SUM_PAIR_FORCE], d[kr.N_PAIRS])
 
     def relax(self, tol=1e-5, *, max_steps=1_000_000, check_every=100, local_damping=0.7):
         """Dynamic relaxation: Cundall local damping until the unbalanced-force ratio < tol.
