@@ -47,6 +47,8 @@ def _ucs(cfg):
 
 def _calibration(cfg, pack):
     t0 = time.perf_counter()
+    # relaxation needs platens with mass: fe-static platens are relaxed as fe-dynamic ones
+    # (the row's "platens" says which ran)
     spec = PlatenSpec(model=cfg["model"] if cfg["model"] != "fe-static" or cfg["tol"] is None else "fe-dynamic")
     run = calibration_scene(pack, platens=spec, loading=Pressure(1e6, 0 if cfg["tol"] is None else 2000)).build()
     if cfg["tol"] is None:
@@ -55,11 +57,12 @@ def _calibration(cfg, pack):
         run.relax(tol=cfg["tol"])
         e = run.energy()
         u = e["bond_energy"] + e["interface_energy"]
-    return {"wall_time": time.perf_counter() - t0, "energy_dem": u}
+    return {"wall_time": time.perf_counter() - t0, "energy_dem": u, "platens": spec.model}
 
 
 def _rel(a, b):
-    return None if a is None or b is None else abs(a / b - 1.0)
+    """|a/b - 1|; None where either is missing or the reference is 0 (no relative error)."""
+    return None if a is None or b is None or b == 0 else abs(a / b - 1.0)
 
 
 def _angle(a, b):
@@ -104,12 +107,13 @@ def trade(out) -> dict:
 
 def table(rows) -> str:
     f = (lambda v: "–" if v is None else (f"{v:.3g}" if isinstance(v, float) else str(v)))
-    lines = ["| case | knob | value | wall (s) | peak stress err | strain@peak err | D err | band angle err (deg) "
-             "| energy err |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| case | knob | value | platens | wall (s) | peak stress err | strain@peak err | D err "
+             "| band angle err (deg) | energy err |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append("| " + " | ".join(f(r.get(k)) for k in ("case", "knob", "value", "wall_time", "error_peak_stress",
-                                                            "error_strain_at_peak", "error_fracture_degree",
-                                                            "error_band_angle_deg", "error_energy")) + " |")
+        lines.append("| " + " | ".join(f(r.get(k)) for k in ("case", "knob", "value", "platens", "wall_time",
+                                                            "error_peak_stress", "error_strain_at_peak",
+                                                            "error_fracture_degree", "error_band_angle_deg",
+                                                            "error_energy")) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -104,8 +104,16 @@ def read(path) -> dict:
     return out
 
 
+def _unused(section, cfg, keys, why):
+    extra = sorted(set(cfg) & set(keys))
+    if extra:
+        raise InputError(f"[{section}] {', '.join(extra)}: not used {why}; remove them")
+
+
 def _packing(cfg, base: Path) -> Packing:
     if "file" in cfg:
+        _unused("packing", cfg, ("generator", "n", "width", "height", "radius", "std", "seed", "method"),
+                "with file (the packing is read)")
         return Packing.load((base / cfg["file"]) if not Path(cfg["file"]).is_absolute() else cfg["file"])
     need = [k for k in ("n", "width", "height") if k not in cfg]
     if need:
@@ -116,6 +124,7 @@ def _packing(cfg, base: Path) -> Packing:
             raise InputError("[packing] generator 'random' needs radius (mean, m)")
         return random_packing(cfg["n"], cfg["width"], cfg["height"], radius=cfg["radius"], std=cfg.get("std", 0.0),
                               seed=cfg.get("seed", 0), method=cfg.get("method", "uniform"))
+    _unused("packing", cfg, ("std", "seed", "method"), f"by the {gen} lattice")
     lattice = hex_lattice if gen == "hex" else square_lattice
     return lattice(cfg["n"], cfg["width"], cfg["height"], radius=cfg.get("radius"))
 
@@ -127,6 +136,8 @@ def scene_from_file(path) -> tuple[Scene, dict]:
     bonds = cfg.get("bonds", {})
     pl = dict(cfg.get("platens", {}))
     model = pl.pop("model", "fe-static")
+    if model == "none":
+        _unused("platens", pl, tuple(pl), "with model = \"none\"")
     load = cfg.get("loading", {})
     kind = load.get("type", "pressure")
     value = load.get("value", 1e6)

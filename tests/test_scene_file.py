@@ -82,3 +82,28 @@ def test_cli_reports_bad_scene_as_error(tmp_path, capsys):
     path = write(tmp_path, GOOD.replace("E = 30e9", "E = -1"))
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
     assert "[material] E=-1.0 is outside" in capsys.readouterr().err
+
+
+def test_resumed_run_carries_on_its_history(tmp_path):
+    """--resume: energy.csv and the VTK index of a run resumed from a checkpoint are those
+    of the whole run (the checkpoint's history sits beside it), bit for bit."""
+    dyn = GOOD.replace('mode = "static"', 'mode = "dynamic"\nrecord_every = 50\nsteps = {steps}')
+    whole, first, rest = tmp_path / "whole", tmp_path / "first", tmp_path / "rest"
+    assert main(["run", str(write(tmp_path, dyn.format(steps=200), "a.toml")), "--out", str(whole)]) == 0
+    assert main(["run", str(write(tmp_path, dyn.format(steps=100), "b.toml")), "--out", str(first),
+                 "--checkpoint-every", "1"]) == 0
+    assert main(["run", str(tmp_path / "a.toml"), "--out", str(rest), "--resume",
+                 str(first / "checkpoint.npz")]) == 0
+    assert (rest / "energy.csv").read_text() == (whole / "energy.csv").read_text()
+    assert (rest / "energy.csv").read_text().count("\n") == 1 + 4
+    assert (rest / "vtk" / "particles.pvd").read_text().count("<DataSet") == 4
+    assert main(["run", str(tmp_path / "a.toml"), "--out", str(rest), "--checkpoint-every", "-1"]) == 2
+
+
+@pytest.mark.parametrize("edit, message", [
+    (('model = "rigid"', 'model = "none"\nthickness = 0.02'), r"\[platens\] thickness: not used with model"),
+    (('generator = "random"', 'generator = "hex"'), r"\[packing\] seed: not used by the hex lattice"),
+])
+def test_keys_a_scene_would_ignore_are_refused(tmp_path, edit, message):
+    with pytest.raises(InputError, match=message):
+        scene_from_file(write(tmp_path, GOOD.replace(*edit)))
