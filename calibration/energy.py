@@ -190,8 +190,12 @@ def solve_scene(scene: Scene, interface_factor: float = 1.0, shear_factor: float
     """
     t0 = time.perf_counter()
     run = scene.build()
+    interface_factor = checks.positive("interface_factor", interface_factor)
+    if run.pl is None and interface_factor != 1.0:
+        raise checks.InputError(f"interface_factor={interface_factor!r}: the scene has no platens, so no "
+                                "interface springs to scale")
     if run.pl is not None:
-        run.iface["kn"] = run.iface["kn"] * checks.positive("interface_factor", interface_factor)
+        run.iface["kn"] = run.iface["kn"] * interface_factor
         run.iface["ks"] = run.iface["ks"] * interface_factor
     run.dem.bonds.ks[:] *= checks.positive("shear_factor", shear_factor)
     t1 = time.perf_counter()

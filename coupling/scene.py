@@ -501,8 +501,12 @@ class CoupledRun:
         if (steps is None) == (until is None):
             raise checks.InputError(f"steps={steps!r}, until={until!r}: give exactly one")
         if steps is None:
-            steps = int(np.ceil((checks.positive("until", until) - self.dem.time) / self.dt))
+            until = checks.finite("until", until)
+            if until < self.dem.time:
+                raise checks.InputError(f"until={until!r} s is before the run's time {self.dem.time!r} s")
+            steps = int(np.ceil((until - self.dem.time) / self.dt))
         steps = checks.positive_int("steps", steps, minimum=0)
+        record_every = checks.positive_int("record_every", record_every, minimum=0)
         chunk = record_every if record_every > 0 else max(steps, 1)
         rows, done = [], 0
         while done < steps:

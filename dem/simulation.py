@@ -251,9 +251,10 @@ class Simulation:
             self.vpres[k, idx] = 0.0 if velocity is None else float(velocity)
 
     def free(self, which, dofs=("x", "y", "theta")):
+        """Release supported DOFs of the selected particles."""
         idx = self._particles(which)
         for name in dofs:
-            self.fixed[DOF_INDEX[name], idx] = False
+            self.fixed[DOF_INDEX[checks.choice("dof", name, tuple(DOF_INDEX))], idx] = False
 
     def set_load(self, which, fx=0.0, fy=0.0, moment=0.0):
         """Applied external force [N] and moment [N m] on the selected particles (gravity is added)."""
@@ -306,6 +307,7 @@ class Simulation:
         k steps and returned as a dict of arrays (plus 'step', 'time').
         `callback(sim)` is called at every record; `progress` is a tqdm-like object."""
         checks.positive_int("steps", steps, minimum=0)
+        record_every = checks.positive_int("record_every", record_every, minimum=0)
         chunk = record_every if record_every > 0 else steps
         rows = []
         done = 0
