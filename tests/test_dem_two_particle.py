@@ -82,13 +82,19 @@ def test_axial_oscillation_period(radii):
     assert e["bond_energy"] + e["kinetic_energy"] == pytest.approx(0.5 * m[1] * 1e-6 * (1 + m[1] / m[0]), rel=1e-3)
 
 
-def test_tensile_break_at_strength():
+def pulled_pair(v=1e-3):
+    """Two bonded discs, one held, the other pulled along the bond at v (tension only)."""
     mat = Material(E=30e9, nu=0.25, tensile_strength=3e6, cohesion=1e9)
     sim, b = pair(material=mat, contacts=False)
     sim.fix(0)
-    v = 1e-3
     sim.fix(1, velocity=v, dofs=("x",))
     sim.fix(1, dofs=("y", "theta"))
+    return sim, b, mat
+
+
+def test_tensile_break_at_strength():
+    v = 1e-3
+    sim, b, mat = pulled_pair(v)
     F_t = mat.tensile_strength * b.area[0]
     steps = int(1.2 * F_t / b.kn[0] / (v * sim.dt))
     sim.run(steps)
@@ -108,12 +114,8 @@ def test_tensile_break_at_strength():
 def test_break_time_is_the_clock_at_its_step_when_dt_changed():
     """A break's time is the clock at the start of its step, also after the time step
     changed (dynamic relaxation shrinks it meanwhile): not step x the current dt."""
-    mat = Material(E=30e9, nu=0.25, tensile_strength=3e6, cohesion=1e9)
-    sim, b = pair(material=mat, contacts=False)
-    sim.fix(0)
     v = 1e-3
-    sim.fix(1, velocity=v, dofs=("x",))
-    sim.fix(1, dofs=("y", "theta"))
+    sim, b, mat = pulled_pair(v)
     dt0 = sim.dt
     to_break = mat.tensile_strength * b.area[0] / b.kn[0] / v  # time until the strength is reached
     sim.run(int(0.5 * to_break / dt0))
