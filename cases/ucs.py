@@ -335,7 +335,7 @@ SEED_COLUMNS = ("seed", "replica", "safety", "peak_stress", "strain_at_peak", "r
                 "band_angle_deg", "angle_to_mohr_coulomb_deg", "energy_residual")
 # replica k of a packing runs at the time-step fraction safety (1 - REPLICA_STEP k): an
 # immaterial change (the leapfrog's error moves by ~1e-3 of itself) that samples where a
-# chaotic break cascade goes (docs/results.md, "Replicas")
+# chaotic break cascade goes (docs/results.md, "Session 4: replicas")
 REPLICA_STEP = 5e-4
 MAX_REPLICAS = 100
 
