@@ -88,8 +88,8 @@ def release_consistency(k0, ev_int, ev_flt, ev_count, v, fixed, dt, bi, bj, ledg
 
 
 @njit(inline="always", **FAST)
-def _sync(v, f, fext, m, g, k, p, dt):
-    return v[k, p] + 0.5 * dt * (f[k, p] + fext[k, p] + m[k, p] * g) / m[k, p]
+def _sync(v, f, fext, ramp, m, g, k, p, dt):
+    return v[k, p] + 0.5 * dt * (f[k, p] + ramp * fext[k, p] + m[k, p] * g) / m[k, p]
 
 
 @njit(inline="always", **FAST)
@@ -119,7 +119,7 @@ def _group(b, bi, bj, state, adj_ptr, adj_bond, fixed, buf):
 
 
 @njit(**FAST)
-def _take_kinetic(buf, n, amount, v, f, fext, m, gx, gy, dt, drain):
+def _take_kinetic(buf, n, amount, v, f, fext, ramp, m, gx, gy, dt, drain):
     """Remove up to min(amount, drain * K_rel) of the group's kinetic energy relative to its
     centre-of-mass velocity; returns what was removed."""
     if n < 2:
@@ -130,15 +130,15 @@ def _take_kinetic(buf, n, amount, v, f, fext, m, gx, gy, dt, drain):
     for a in range(n):
         p = buf[a]
         M += m[0, p]
-        Px += m[0, p] * _sync(v, f, fext, m, gx, 0, p, dt)
-        Py += m[1, p] * _sync(v, f, fext, m, gy, 1, p, dt)
+        Px += m[0, p] * _sync(v, f, fext, ramp, m, gx, 0, p, dt)
+        Py += m[1, p] * _sync(v, f, fext, ramp, m, gy, 1, p, dt)
     Vx = Px / M
     Vy = Py / M
     krel = 0.0
     for a in range(n):
         p = buf[a]
-        ux = _sync(v, f, fext, m, gx, 0, p, dt) - Vx
-        uy = _sync(v, f, fext, m, gy, 1, p, dt) - Vy
+        ux = _sync(v, f, fext, ramp, m, gx, 0, p, dt) - Vx
+        uy = _sync(v, f, fext, ramp, m, gy, 1, p, dt) - Vy
         krel += 0.5 * m[0, p] * (ux * ux + uy * uy)
     take = min(amount, drain * krel)
     if take <= 0.0:
@@ -146,13 +146,13 @@ def _take_kinetic(buf, n, amount, v, f, fext, m, gx, gy, dt, drain):
     lam = np.sqrt(1.0 - take / krel)
     for a in range(n):
         p = buf[a]
-        v[0, p] += (lam - 1.0) * (_sync(v, f, fext, m, gx, 0, p, dt) - Vx)
-        v[1, p] += (lam - 1.0) * (_sync(v, f, fext, m, gy, 1, p, dt) - Vy)
+        v[0, p] += (lam - 1.0) * (_sync(v, f, fext, ramp, m, gx, 0, p, dt) - Vx)
+        v[1, p] += (lam - 1.0) * (_sync(v, f, fext, ramp, m, gy, 1, p, dt) - Vy)
     return take
 
 
 @njit(**FAST)
-def _give_impulse(i, j, dx, dy, energy, v, f, fext, m, fixed, gx, gy, dt):
+def _give_impulse(i, j, dx, dy, energy, v, f, fext, ramp, m, fixed, gx, gy, dt):
     """Impulses -J d on i and +J d on j changing the kinetic energy of their free
     components by `energy`: J w + J^2 a = energy with w = sum over free components of
     -/+ v_c d_c (= (v_j - v_i).d when both discs are free) and a = sum of d_c^2/(2 m), root
@@ -170,10 +170,10 @@ def _give_impulse(i, j, dx, dy, energy, v, f, fext, m, fixed, gx, gy, dt):
         dc = (dx if c == 0 else dy) / norm
         g = gx if c == 0 else gy
         if not fixed[c, i]:
-            w -= dc * _sync(v, f, fext, m, g, c, i, dt)
+            w -= dc * _sync(v, f, fext, ramp, m, g, c, i, dt)
             a += 0.5 * dc * dc / m[c, i]
         if not fixed[c, j]:
-            w += dc * _sync(v, f, fext, m, g, c, j, dt)
+            w += dc * _sync(v, f, fext, ramp, m, g, c, j, dt)
             a += 0.5 * dc * dc / m[c, j]
     disc = w * w + 4.0 * a * energy
     if a == 0.0 or (energy < 0.0 and (w <= 0.0 or disc < 0.0)):
@@ -189,7 +189,7 @@ def _give_impulse(i, j, dx, dy, energy, v, f, fext, m, fixed, gx, gy, dt):
 
 
 @njit(**FAST)
-def correct_breaks(k0, ev_int, ev_flt, ev_count, v, f, fext, m, fixed, gx, gy, dt,
+def correct_breaks(k0, ev_int, ev_flt, ev_count, v, f, fext, ramp, m, fixed, gx, gy, dt,
                    bi, bj, area, state, gf, model, on, adj_ptr, adj_bond, owed, drain, ledger):
     """Settle the breaks recorded since event k0 (module docstring): a softening bond's
     tensile separation returns its release, dE = -E_r, by the impulse; with the
@@ -204,22 +204,22 @@ def correct_breaks(k0, ev_int, ev_flt, ev_count, v, f, fext, m, fixed, gx, gy, d
         ledger[D_FRAC] += dE
         if dE < 0.0 or separated:
             if not _give_impulse(bi[b], bj[b], ev_flt[k, EV_FX], ev_flt[k, EV_FY], -dE,
-                                 v, f, fext, m, fixed, gx, gy, dt):
+                                 v, f, fext, ramp, m, fixed, gx, gy, dt):
                 ledger[D_FRAC] -= dE  # no impulse possible: the break stays as released
         elif dE > 0.0:
             n = _group(b, bi, bj, state, adj_ptr, adj_bond, fixed, buf)
-            taken = _take_kinetic(buf, n, dE, v, f, fext, m, gx, gy, dt, drain)
+            taken = _take_kinetic(buf, n, dE, v, f, fext, ramp, m, gx, gy, dt, drain)
             owed[b] += dE - taken
             ledger[BANK] -= dE - taken
 
 
 @njit(**FAST)
-def drain_bank(v, f, fext, m, fixed, gx, gy, dt, bi, bj, state, adj_ptr, adj_bond, owed, drain, ledger):
+def drain_bank(v, f, fext, ramp, m, fixed, gx, gy, dt, bi, bj, state, adj_ptr, adj_bond, owed, drain, ledger):
     """Take owed fracture energy from the kinetic energy that has appeared since."""
     buf = np.empty(GROUP_MAX, np.int64)
     for b in range(owed.shape[0]):
         if owed[b] > 0.0:
             n = _group(b, bi, bj, state, adj_ptr, adj_bond, fixed, buf)
-            taken = _take_kinetic(buf, n, owed[b], v, f, fext, m, gx, gy, dt, drain)
+            taken = _take_kinetic(buf, n, owed[b], v, f, fext, ramp, m, gx, gy, dt, drain)
             owed[b] -= taken
             ledger[BANK] += taken

@@ -330,10 +330,10 @@ def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, 
     release_consistency(k0, EV[0], EV[1], EV[2], v, fixed, dt, B[0], B[1], ledger)
     model, on, adj_ptr, adj_bond, owed, drain = FR
     if EV[2][0] > k0 and (on or model == SOFTENING):  # per break only: the idle step skips it
-        correct_breaks(k0, EV[0], EV[1], EV[2], v, f, fext, m, fixed, gx, gy, dt, B[0], B[1], B[4], B[8],
+        correct_breaks(k0, EV[0], EV[1], EV[2], v, f, fext, ramp, m, fixed, gx, gy, dt, B[0], B[1], B[4], B[8],
                        B[13], model, on, adj_ptr, adj_bond, owed, drain, ledger)
     if on:
-        drain_bank(v, f, fext, m, fixed, gx, gy, dt, B[0], B[1], B[8], adj_ptr, adj_bond, owed, drain, ledger)
+        drain_bank(v, f, fext, ramp, m, fixed, gx, gy, dt, B[0], B[1], B[8], adj_ptr, adj_bond, owed, drain, ledger)
     integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
               gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag)
     bi = B[0]

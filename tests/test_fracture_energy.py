@@ -162,3 +162,24 @@ def test_fracture_options_need_a_fracture_energy():
         chain(2, Material(**STRENGTH, fracture_energy=1.0), bond_model="plastic")
     with pytest.raises(InputError, match="fracture_correction=True with bond_model='softening'"):
         chain(2, Material(**STRENGTH, fracture_energy=1.0), bond_model="softening", fracture_correction=True)
+
+
+def test_synchronised_velocity_is_the_midpoint_of_the_step_under_a_ramped_load():
+    """The correction takes kinetic energy at the synchronised velocity v- + dt/2 a; for a
+    disc whose load is still ramping that is the midpoint of integrate's v- and v+ (with
+    the full load instead it was not)."""
+    from dem.fracture import _sync
+    from dem.kernels import ramp_factor
+
+    mat = Material(**STRENGTH)
+    sim = chain(2, mat)
+    sim.fix(0)
+    sim.set_load(1, fx=5.0)
+    sim.ramp_steps = 10
+    sim.run(3)
+    v_minus = sim.v.copy()
+    ramp = ramp_factor(sim.step_count, sim.ramp_steps)  # of the next step
+    sim.run(1)  # f: the forces of that step, at its start
+    mid = _sync(v_minus, sim.f, sim.fext, ramp, sim.m, 0.0, 0, 1, sim.dt)
+    assert 0.0 < ramp < 1.0
+    assert mid == pytest.approx(0.5 * (v_minus[0, 1] + sim.v[0, 1]), rel=1e-12)
