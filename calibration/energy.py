@@ -35,6 +35,7 @@ from coupling.scene import Pressure, Scene, calibration_scene
 from dem.measure import affine_strain
 from dem.neighbours import pairs_within
 from dem.packing import Packing
+from fem.platen import STEEL_E, STEEL_NU, STEEL_THICKNESS
 from fem.reference import DEFAULT_ELEMENTS, SPECIMEN, solve_reference
 
 FE_INTERFACE = {"frictionless": "frictionless", "bonded": "bonded", "frictional": "bonded"}
@@ -65,9 +66,9 @@ class ReferenceKey:
     interface: str
     elements: int = DEFAULT_ELEMENTS
     thickness: float = 1.0
-    platen_thickness: float = 0.02
-    platen_E: float = 210e9
-    platen_nu: float = 0.3
+    platen_thickness: float = STEEL_THICKNESS
+    platen_E: float = STEEL_E
+    platen_nu: float = STEEL_NU
 
     @property
     def name(self) -> str:

@@ -26,10 +26,10 @@ from brittle import checks
 from calibration import fits
 from calibration.conditions import HELDOUT, PackingSpec, condition_specs
 from calibration.elastic import two_parameter
-from calibration.energy import ReferenceCache, calibration_setup, load_bearing, reference_key, solve_fe, solve_scene
+from calibration.energy import (INTERFACES, ReferenceCache, calibration_setup, load_bearing, reference_key, solve_fe,
+                                solve_scene)
 from calibration.sweep import run_tasks
 from coupling.scene import Pressure
-from dem.material import Material
 from dem.packing import Packing
 from fem.reference import DEFAULT_ELEMENTS
 
@@ -44,6 +44,14 @@ class Options:
     two_parameter_nu: float | None = 0.2
     relax_runs: int = 0
     relax_tol: float = 1e-7
+
+    def __post_init__(self):
+        checks.choice("interface", self.interface, INTERFACES)
+        checks.positive_int("elements", self.elements)
+        if self.two_parameter_nu is not None:
+            checks.in_range("two_parameter_nu", self.two_parameter_nu, -1.0, 0.5, lo_open=True, hi_open=True)
+        checks.positive_int("relax_runs", self.relax_runs, minimum=0)
+        checks.positive("relax_tol", self.relax_tol)
 
 
 def _box(spec: PackingSpec) -> Packing:
@@ -145,7 +153,8 @@ def run_study(specs: list[PackingSpec], ex, cache: ReferenceCache, options: Opti
     fit_specs = [s for s in specs if s.condition != HELDOUT]
     if not fit_specs:
         raise checks.InputError("the sweep has no packing of a condition to fit (only held-out ones)")
-    target = Material(E=30e9, nu=options.two_parameter_nu, rho=2500.0) if options.two_parameter_nu else None
+    base = _scene(_box(fit_specs[0]), options).material  # the scene's material, with the target nu
+    target = None if options.two_parameter_nu is None else dataclasses.replace(base, nu=options.two_parameter_nu)
     keys = {(s.width, s.height): reference_key(_scene(_box(s), options), options.elements) for s in specs}
     fit_key = keys[(fit_specs[0].width, fit_specs[0].height)]  # the conditions' 10 x 10 cm box
     target_key = None if target is None else dataclasses.replace(fit_key, nu=target.nu)

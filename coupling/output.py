@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from brittle import checks
 from brittle.atomic import write_mesh, write_text
 
 
@@ -67,6 +68,9 @@ class VtkSeries:
 def write_csv(path, columns: dict) -> Path:
     """Columns of equal length as CSV with a header line."""
     names = list(columns)
+    sizes = {k: np.size(columns[k]) for k in names}
+    if len(set(sizes.values())) > 1:
+        raise checks.InputError(f"{Path(path).name}: columns of unequal length {sizes}; allowed: one length")
     data = np.column_stack([np.asarray(columns[k], dtype=float) for k in names]) if names else np.zeros((0, 0))
     lines = [",".join(names)] + [",".join(f"{v:.10g}" for v in row) for row in data]
     return write_text(path, "\n".join(lines) + "\n")

@@ -16,7 +16,7 @@ import scipy.sparse as sp
 
 from brittle import checks
 from dem.layout import DIAG_SIZE, LEDGER_SIZE
-from fem.platen import build_platen
+from fem.platen import STEEL_E, STEEL_NU, STEEL_RHO, STEEL_THICKNESS, build_platen
 
 MODELS = ("fe-dynamic", "fe-static", "rigid")
 SIDES = ("bottom", "top")
@@ -30,10 +30,10 @@ class PlatenSpec:
     carries a loading-rate error), 'rigid'. Static solves use K whatever the model."""
 
     model: str = "fe-dynamic"
-    thickness: float = 0.02
-    E: float = 210e9
-    nu: float = 0.3
-    rho: float = 7850.0
+    thickness: float = STEEL_THICKNESS
+    E: float = STEEL_E
+    nu: float = STEEL_NU
+    rho: float = STEEL_RHO
     elements_along_width: int | None = None  # FE mesh; None: about one element per 2 particle diameters
 
     def __post_init__(self):
@@ -42,6 +42,8 @@ class PlatenSpec:
         checks.positive("platen E", self.E)
         checks.in_range("platen nu", self.nu, -1.0, 0.5, lo_open=True, hi_open=True)
         checks.positive("platen rho", self.rho)
+        if self.elements_along_width is not None:
+            checks.positive_int("elements_along_width", self.elements_along_width, minimum=2)
 
 
 @dataclass

@@ -18,7 +18,7 @@ import scipy.sparse.linalg as spla
 from skfem import Basis, BilinearForm, ElementTriP1, ElementVector, MeshTri, asm
 from skfem.helpers import ddot, sym_grad, trace
 
-from brittle.checks import choice, in_range, positive
+from brittle.checks import InputError, choice, finite, in_range, positive
 
 PLANES = ("strain", "stress")
 _CENTROID = (np.array([[1.0 / 3.0], [1.0 / 3.0]]), np.array([0.5]))
@@ -98,6 +98,10 @@ def edge_pressure_forces(nodes, edges, pressure: float, direction, t: float = 1.
     Each edge of length L gets p L t / 2 on each end node along the unit vector
     `direction`; returns the interleaved (2n,) force vector (total p * sum(L) * t).
     """
+    finite("pressure", pressure)
+    d = np.asarray(direction, dtype=float)
+    if d.shape != (2,) or not np.all(np.isfinite(d)) or abs(np.hypot(*d) - 1.0) > 1e-12:
+        raise InputError(f"direction={tuple(np.ravel(direction))!r} must be a unit vector (dx, dy)")
     nodes = np.asarray(nodes, dtype=float)
     edges = np.asarray(edges, dtype=np.int64)
     length = np.linalg.norm(nodes[edges[:, 1]] - nodes[edges[:, 0]], axis=1)

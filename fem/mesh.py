@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import gmsh
 import numpy as np
 
-from brittle.checks import InputError, in_range, positive
+from brittle.checks import InputError, in_range, positive, positive_int
 
 # Element counts a target may ask for: below MIN_TARGET a 0.5 % tolerance is less
 # than one element; above MAX_TARGET the mesh is absurd for this 2D reference.
@@ -72,7 +72,7 @@ class TriMesh:
         d = np.hypot(self.nodes[:, 0] - x, self.nodes[:, 1] - y)
         i = int(np.argmin(d))
         if d[i] > 1e-9 * max(np.ptp(self.nodes[:, 0]), np.ptp(self.nodes[:, 1])):
-            raise ValueError(f"no mesh node at ({x:g}, {y:g})")
+            raise InputError(f"no mesh node at ({x:g}, {y:g}); allowed: a node of the mesh")
         return i
 
 
@@ -195,6 +195,7 @@ def mesh_to_target(width: float, layers, target: int, region: str, rtol: float =
     within max_iter meshes (the closest count is named).
     """
     width = _check_stack(width, layers)
+    max_iter = positive_int("max_iter", max_iter)
     names = [layer.name for layer in layers]
     if region not in names:
         raise InputError(f"region={region!r} is not one of {', '.join(map(repr, names))}")

@@ -27,7 +27,7 @@ import scipy.sparse as sp
 from brittle.checks import choice, positive
 from fem.elasticity import PLANES, PlaneElasticity, edge_pressure_forces, factorize, lame
 from fem.mesh import Layer, TriMesh, mesh_layers, mesh_to_target
-from fem.platen import STEEL_E, STEEL_NU
+from fem.platen import STEEL_E, STEEL_NU, STEEL_THICKNESS
 
 INTERFACES = ("frictionless", "bonded", "none")
 SPECIMEN, BOTTOM, TOP = "specimen", "bottom_platen", "top_platen"
@@ -140,7 +140,7 @@ def _reduction(ndof: int, fixed, ties):
 
 def solve_reference(*, width=0.1, height=0.1, pressure=1e6, E=30e9, nu=0.3, thickness=1.0,
                     plane="strain", interface="frictionless", elements=DEFAULT_ELEMENTS, h=None,
-                    platen_thickness=0.02, platen_E=STEEL_E, platen_nu=STEEL_NU,
+                    platen_thickness=STEEL_THICKNESS, platen_E=STEEL_E, platen_nu=STEEL_NU,
                     progress=None) -> ReferenceResult:
     """Solve the reference problem (see module docstring) and return energies and fields.
 

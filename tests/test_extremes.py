@@ -596,3 +596,26 @@ def test_loads_time_steps_and_relaxation_limits_are_checked(pack200):
     f[2] = 1.0  # a moment on disc 0, whose rotation no shear spring resists (ks = 0)
     with pytest.raises(static.MechanismError, match="particle 0 carries a load on a DOF without stiffness"):
         static.solve_supported(K, f, np.array([True, True, False, False, True, True]))
+
+
+def test_fe_and_calibration_inputs_are_checked():
+    """Unit direction of a pressure, platen mesh counts, meshing iterations, study options
+    and CSV columns: refused by name, not silently used."""
+    from calibration.study import Options
+    from coupling.output import write_csv
+    from fem.elasticity import edge_pressure_forces
+    from fem.mesh import Layer, mesh_to_target
+
+    with pytest.raises(InputError, match="direction=.* must be a unit vector"):
+        edge_pressure_forces(np.zeros((2, 2)), np.array([[0, 1]]), 1e6, (0.0, -2.0))
+    with pytest.raises(InputError, match="elements_along_width=1"):
+        PlatenSpec(elements_along_width=1)
+    with pytest.raises(InputError, match="max_iter=0"):
+        mesh_to_target(0.1, [Layer("s", 0.0, 0.1)], 2000, "s", max_iter=0)
+    for bad, match in ((dict(relax_runs=-1), "relax_runs=-1"), (dict(interface="glued"), "interface='glued'"),
+                       (dict(relax_tol=0.0), "relax_tol=0.0")):
+        with pytest.raises(InputError, match=match):
+            Options(**bad)
+    assert Options(two_parameter_nu=0.0).two_parameter_nu == 0.0  # a Poisson ratio of 0 is one
+    with pytest.raises(InputError, match="unequal length"):
+        write_csv("/nonexistent/x.csv", {"a": [1, 2], "b": [1]})
