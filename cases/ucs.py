@@ -361,6 +361,27 @@ def _mean_se(x) -> tuple[float, float | None]:
     return float(x.mean()), (float(x.std(ddof=1) / math.sqrt(x.size)) if x.size > 1 else None)
 
 
+def ensemble_table(res: dict) -> str:
+    """Markdown of an ensemble: one row per run (with its peak at half the rate where the
+    rate was checked), then per seed the replica-mean peak and its change."""
+    rc = res.get("rate_check")
+    head = SEED_COLUMNS + (("peak at half the rate",) if rc else ())
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for k, r in enumerate(res["rows"]):
+        cells = [f"{r[c]:.6g}" if isinstance(r[c], float) else str(r[c]) for c in SEED_COLUMNS]
+        lines.append("| " + " | ".join(cells + ([f"{rc['peak_stress'][k]:.6g}"] if rc else [])) + " |")
+    lines += ["", "| seed | mean peak | its s.e. |" + (" change at half the rate | its s.e. |" if rc else ""),
+              "|---|---|---|" + ("---|---|" if rc else "")]
+    for k, p in enumerate(res["per_seed"]):
+        se_p = f"{p['peak_stress_se']:.3g}" if p["peak_stress_se"] is not None else "-"
+        extra = ""
+        if rc:
+            c, e = rc["peak_change"][k], rc["peak_change_se"][k]
+            extra = f" {100 * c:+.2f} % | " + (f"{100 * e:.2f} % |" if e is not None else "- |")
+        lines.append(f"| {p['seed']} | {p['peak_stress_mean']:.6g} | {se_p} |" + extra)
+    return "\n".join(lines) + "\n"
+
+
 def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, workers=1, out=None, safety=0.8,
              **kw) -> dict:
     """run_ucs on every packing seed and `replicas` replicas of each (replica_safety; files of
@@ -413,21 +434,7 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
                              "within_2_percent": int(np.sum(np.abs(change) < 0.02)),
                              "mean_peak_change": float(half.mean() / peaks.mean() - 1.0)}
     if out:
-        head = SEED_COLUMNS + (("peak at half the rate",) if check_rate else ())
-        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-        for k, r in enumerate(rows):
-            cells = [f"{r[c]:.6g}" if isinstance(r[c], float) else str(r[c]) for c in SEED_COLUMNS]
-            lines.append("| " + " | ".join(cells + ([f"{half[k]:.6g}"] if check_rate else [])) + " |")
-        lines += ["", "| seed | mean peak | its s.e. |" + (" change at half the rate | its s.e. |" if check_rate else ""),
-                  "|---|---|---|" + ("---|---|" if check_rate else "")]
-        for k, p in enumerate(res["per_seed"]):
-            se_p = f"{p['peak_stress_se']:.3g}" if p["peak_stress_se"] is not None else "-"
-            extra = ""
-            if check_rate:
-                c, e = res["rate_check"]["peak_change"][k], res["rate_check"]["peak_change_se"][k]
-                extra = f" {100 * c:+.2f} % | " + (f"{100 * e:.2f} % |" if e is not None else "- |")
-            lines.append(f"| {p['seed']} | {p['peak_stress_mean']:.6g} | {se_p} |" + extra)
-        write_text(Path(out) / "ensemble.md", "\n".join(lines) + "\n")
+        write_text(Path(out) / "ensemble.md", ensemble_table(res))
         write_json(Path(out) / "ensemble.json", res)
     return res
 

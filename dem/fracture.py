@@ -19,7 +19,7 @@ that crossed w_f, its shear spring, and release_consistency's share), is an arte
 the time step; it is given back whole by the same impulse (dE = -E_r, either sign:
 J < 0 brakes the opening pair when E_r < 0), so that each separated bond dissipates
 G_f A_c exactly: softening dissipation + E_r - returned = G_f A_c. Its shear breaks stay
-brittle (released, not corrected unless the correction is on).
+brittle (released, not corrected: the correction is for the brittle bond only).
 """
 from __future__ import annotations
 
