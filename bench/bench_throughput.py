@@ -122,6 +122,12 @@ def _lean_bonds(n, q, v, f, bi, bj, L0, ratio_i, kn, ks, us, dt, check, f_t, f_c
     return broken
 
 
+def _against_target(rate: float, target: float = 1e8) -> str:
+    """'1.03x the target (met)' or '0.97x the target (3.0 % short)'."""
+    x = rate / target
+    return f"{x:.3f}x the target ({'met' if x >= 1.0 else f'{100 * (1 - x):.1f} % short'})"
+
+
 def _copy(t):
     return tuple(a.copy() if isinstance(a, np.ndarray) else a for a in t)
 
@@ -252,7 +258,7 @@ def main(argv=None):
           f"**{nb / cmed / 1e6:.2f} M** | | | | |")
     print(f"\nper bond and step (whole step / bonds): {1e9 * med:.0f}/{nb} s = {1e9 * med / nb:.1f} ns wall, "
           f"{1e9 * cmed / nb:.1f} ns CPU; the target 1e8 bond-updates/s is 10 ns: "
-          f"{med / (nb / 1e8):.2f}x (wall), {cmed / (nb / 1e8):.2f}x (CPU) short")
+          f"{_against_target(nb / med)} (wall), {_against_target(nb / cmed)} (CPU)")
 
     if not args.no_profile:
         prof = profile(sim, args.steps)

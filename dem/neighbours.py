@@ -36,15 +36,17 @@ def as_discs(x, y, r):
 
 
 @njit(cache=True)
-def pairs_kernel(x, y, r, gap):
-    """All pairs i < j with d_ij − r_i − r_j ≤ gap, sorted by (i, j).
+def pairs_kernel(x, y, r, gap, skip_ptr, skip_j):
+    """All pairs i < j with d_ij − r_i − r_j ≤ gap, sorted by (i, j), except the pairs
+    (i, skip_j[skip_ptr[i]:skip_ptr[i + 1]]) (each i's excluded partners j > i, sorted;
+    skip_ptr of zeros excludes none).
 
     Cell list with cell size h ≥ 2·r_max + gap: a qualifying pair has
     d_ij ≤ r_i + r_j + gap ≤ h, so it lies in the same or an adjacent cell.
     One pass over each disc's 3×3 cell block (partners j > i appended, then
-    insertion-sorted) gives O(N) work. Serial on purpose: callable from other
-    kernels (a cached kernel calling a parallel one can crash Numba's thread
-    start-up).
+    insertion-sorted, then merged against the excluded partners) gives O(N)
+    work. Serial on purpose: callable from other kernels (a cached kernel
+    calling a parallel one can crash Numba's thread start-up).
     """
     n = x.size
     empty = np.empty(0, dtype=np.int64)
@@ -100,19 +102,15 @@ def pairs_kernel(x, y, r, gap):
         for ax in range(x0, x1):
             # cells (ax, ylo..yhi) are consecutive in the cell order: one run of discs
             for s in range(start[ax * ny + ylo], start[ax * ny + yhi + 1]):
+                # branch-free (the outcome is unpredictable): every candidate is written at
+                # m, which only a pair within the gap advances (need bounds the writes)
                 j = order[s]
-                if j <= i:
-                    continue
                 dx = xs[s] - xi
                 dy = ys[s] - yi
                 d2 = dx * dx + dy * dy
                 lim = ri + rs[s] + gap
-                if lim < 0.0 or d2 > lim * lim * (1.0 + 1e-12):  # surely beyond the gap
-                    continue
-                if math.sqrt(d2) - ri - rs[s] <= gap:
-                    pi[m] = i
-                    pj[m] = j
-                    m += 1
+                pj[m] = j
+                m += (j > i) & (lim >= 0.0) & (d2 <= lim * lim * (1.0 + 1e-12)) & (math.sqrt(d2) - ri - rs[s] <= gap)
         for s in range(a + 1, m):  # insertion sort of i's few partners
             v = pj[s]
             t = s - 1
@@ -120,15 +118,40 @@ def pairs_kernel(x, y, r, gap):
                 pj[t + 1] = pj[t]
                 t -= 1
             pj[t + 1] = v
+        t, t1 = skip_ptr[i], skip_ptr[i + 1]
+        if t < t1:  # drop the excluded partners: a merge of two sorted lists
+            kept = a
+            for s in range(a, m):
+                while t < t1 and skip_j[t] < pj[s]:
+                    t += 1
+                if t < t1 and skip_j[t] == pj[s]:
+                    continue
+                pj[kept] = pj[s]
+                kept += 1
+            m = kept
+        pi[a:m] = i
     return pi[:m].copy(), pj[:m].copy()
 
 
-def pairs_within(x, y, r, gap):
-    """Pairs (i, j), i < j, int64, sorted by (i, j), with surface gap d_ij − r_i − r_j ≤ gap.
+NO_SKIP = np.empty(0, dtype=np.int64)
+
+
+def skip_lists(i, j, n: int):
+    """The excluded pairs (i, j), i < j, as pairs_kernel takes them: (skip_ptr, skip_j)."""
+    keys = np.sort(np.asarray(i, dtype=np.int64) * n + np.asarray(j, dtype=np.int64))
+    return np.searchsorted(keys // n, np.arange(n + 1)).astype(np.int64), keys % n
+
+
+def pairs_within(x, y, r, gap, skip=None):
+    """Pairs (i, j), i < j, int64, sorted by (i, j), with surface gap d_ij − r_i − r_j ≤ gap,
+    less the pairs of `skip` (skip_lists of pairs i < j, e.g. the bonds).
 
     ``gap`` may be negative (only pairs overlapping by more than −gap) or positive
     (a tolerance or a skin). O(N) by a cell list of cell size ≥ 2·r_max + gap.
     """
     x, y, r = as_discs(x, y, r)
     gap = in_range("gap", gap, -math.inf, math.inf)
-    return pairs_kernel(x, y, r, gap)
+    skip_ptr, skip_j = skip if skip is not None else (np.zeros(x.size + 1, dtype=np.int64), NO_SKIP)
+    if skip_ptr.size != x.size + 1:
+        raise InputError(f"skip lists are for {skip_ptr.size - 1} discs; {x.size} given")
+    return pairs_kernel(x, y, r, gap, skip_ptr, skip_j)

@@ -18,7 +18,7 @@ from numba import njit
 from brittle.atomic import atomic_path, write_text
 from brittle.checks import InputError, choice, non_negative, positive, positive_int
 
-from .neighbours import as_discs, pairs_kernel, pairs_within
+from .neighbours import NO_SKIP, as_discs, pairs_kernel, pairs_within
 
 DEFAULT_GAP_FRACTION = 0.05
 """Default bond gap tolerance as a fraction of the mean radius (see ``Packing.default_gap``)."""
@@ -331,7 +331,8 @@ def relax_kernel(x, y, r, width, height, hard, iterations, tol, skin):
     vy = np.zeros(n)
     fx = np.zeros(n)
     fy = np.zeros(n)
-    pi, pj = pairs_kernel(x, y, r, skin * rm)
+    no_skip = np.zeros(n + 1, dtype=np.int64)
+    pi, pj = pairs_kernel(x, y, r, skin * rm, no_skip, NO_SKIP)
     xb, yb = x.copy(), y.copy()
     dt, alpha, npos = _DT0, _ALPHA0, 0
     step_max = 0.1 * rm
@@ -375,7 +376,7 @@ def relax_kernel(x, y, r, width, height, hard, iterations, tol, skin):
             x[i], y[i] = xi, yi
             moved2 = max(moved2, (xi - xb[i]) ** 2 + (yi - yb[i]) ** 2)
         if moved2 > (0.5 * skin * rm) ** 2:
-            pi, pj = pairs_kernel(x, y, r, skin * rm)
+            pi, pj = pairs_kernel(x, y, r, skin * rm, no_skip, NO_SKIP)
             xb[:] = x
             yb[:] = y
         fmax, u = _forces(x, y, r, pi, pj, width, height, hard, fx, fy)

@@ -17,7 +17,7 @@ from dem import static
 from dem.bonds import Bonds
 from dem.layout import BRITTLE, EV_FLT_SIZE, EV_RELEASED, EV_STORED, EV_X, EV_Y, SOFTENING
 from dem.material import Material
-from dem.neighbours import pairs_within
+from dem.neighbours import pairs_within, skip_lists
 
 LEDGER_KEYS = ("boundary_work", "bond_energy", "contact_energy", "kinetic_energy",
                "damping_dissipation", "friction_dissipation", "fracture_dissipation", "bank")
@@ -173,7 +173,7 @@ class Simulation:
         if contacts:
             checks.positive("skin", self.skin)
         self.rebuilds = 0
-        self._bond_keys = np.sort(bonds.i.astype(np.int64) * n + bonds.j)
+        self._bond_skip = skip_lists(bonds.i, bonds.j, n)  # the contact search skips bonded pairs
         self._empty_contacts()
         self.q_ref = self.q.copy()
         if contacts:
@@ -277,20 +277,14 @@ class Simulation:
     def rebuild_contacts(self):
         """Candidate contacts: unbonded pairs with gap <= skin; shear history carried over."""
         n = self.n
-        i, j = pairs_within(self.q[0], self.q[1], self.r, self.skin)
-        keys = i.astype(np.int64) * n + j
-        if self._bond_keys.size:
-            pos = np.searchsorted(self._bond_keys, keys).clip(max=self._bond_keys.size - 1)
-            keep = self._bond_keys[pos] != keys
-            i, j, keys = i[keep], j[keep], keys[keep]
+        i, j = pairs_within(self.q[0], self.q[1], self.r, self.skin, self._bond_skip)
         old = self.contact_arrays
         us = np.zeros(len(i))
-        if old["i"].size and len(i):
-            old_keys = old["i"] * n + old["j"]
-            order = np.argsort(old_keys)
-            pos = np.searchsorted(old_keys[order], keys).clip(max=len(order) - 1)
-            hit = old_keys[order][pos] == keys
-            us[hit] = old["us"][order][pos[hit]]
+        if old["i"].size and len(i):  # both lists sorted by (i, j), so by their keys
+            keys, old_keys = i * n + j, old["i"] * n + old["j"]
+            pos = np.searchsorted(old_keys, keys).clip(max=len(old_keys) - 1)
+            hit = old_keys[pos] == keys
+            us[hit] = old["us"][pos[hit]]
         ri, rj = self.r[i], self.r[j]
         L = ri + rj
         t = self.material.thickness

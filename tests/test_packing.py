@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from dem.neighbours import pairs_within
+from dem.neighbours import pairs_within, skip_lists
 from dem.packing import (
     Packing,
     hex_lattice,
@@ -42,6 +42,24 @@ def test_pairs_match_brute_force(rlo, rhi, gap):
     assert bi.size > 0
     np.testing.assert_array_equal(i, bi)
     np.testing.assert_array_equal(j, bj)
+
+
+def test_pairs_skip_the_excluded_pairs_only():
+    # the contact search skips the bonded pairs: brute force less a random third of its
+    # pairs (and pairs beyond the gap, which must not matter), same order
+    rng = np.random.default_rng(11)
+    n = 700
+    x, y, r = rng.uniform(0, 30, n), rng.uniform(0, 20, n), rng.uniform(0.3, 1.1, n)
+    bi, bj = brute_pairs(x, y, r, 0.1)
+    drop = rng.random(bi.size) < 1 / 3
+    far_i, far_j = np.array([0, 1]), np.array([n - 1, n - 2])  # surely beyond the gap
+    skip = skip_lists(np.concatenate([bi[drop], far_i]), np.concatenate([bj[drop], far_j]), n)
+    i, j = pairs_within(x, y, r, 0.1, skip)
+    np.testing.assert_array_equal(i, bi[~drop])
+    np.testing.assert_array_equal(j, bj[~drop])
+    assert np.array_equal(pairs_within(x, y, r, 0.1, skip_lists([], [], n))[1], bj)
+    with pytest.raises(InputError, match="skip lists are for 699 discs; 700 given"):
+        pairs_within(x, y, r, 0.1, skip_lists([], [], n - 1))
 
 
 def test_pairs_sparse_and_degenerate_sets():
