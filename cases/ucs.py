@@ -296,10 +296,16 @@ def summarize(run, rows, p1, peak, pack, alpha, box, strict=None) -> dict:
         "strain": strict["row"]["strain"], "stress": strict["row"]["stress"],
         **{k: strict["state"][k] for k in ("fracture_degree", "through_going", "band_angle_deg",
                                              "cluster_band_angle_deg", "cluster_angle_deg")}}
-    ang = res["band_angle_deg"]  # the strongest straight band (an X's covariance axis lies between its bands)
-    res["angle_to_mohr_coulomb_deg"] = None if ang is None else float(min(abs(ang - theta),
-                                                                          abs(ang - 180.0 + theta)))
+    # compared with Mohr-Coulomb: the strongest straight band (an X's covariance axis lies
+    # between its bands); beside it the issue's direction, the largest cluster's covariance axis
+    res["angle_to_mohr_coulomb_deg"] = _to_mohr_coulomb(res["band_angle_deg"], theta)
+    res["direction_to_mohr_coulomb_deg"] = _to_mohr_coulomb(res["crack_angle_deg"], theta)
     return res
+
+
+def _to_mohr_coulomb(angle, theta):
+    """Distance [deg] of an angle to x in [0, 180) from theta or its mirror 180 - theta (None stays None)."""
+    return None if angle is None else float(min(abs(angle - theta), abs(angle - 180.0 + theta)))
 
 
 def write_outputs(out: Path, run, rows, p1, res, box):
@@ -332,7 +338,8 @@ def write_outputs(out: Path, run, rows, p1, res, box):
 
 
 SEED_COLUMNS = ("seed", "replica", "safety", "peak_stress", "strain_at_peak", "report_strain", "fracture_degree",
-                "band_angle_deg", "angle_to_mohr_coulomb_deg", "energy_residual")
+                "band_angle_deg", "angle_to_mohr_coulomb_deg", "crack_angle_deg", "direction_to_mohr_coulomb_deg",
+                "energy_residual")
 # replica k of a packing runs at the time-step fraction safety (1 - REPLICA_STEP k): an
 # immaterial change (the leapfrog's error moves by ~1e-3 of itself) that samples where a
 # chaotic break cascade goes (docs/results.md, "Session 4: replicas")
@@ -353,6 +360,11 @@ def _ucs_case(case: dict) -> dict:
     r = run_ucs(progress=False, **case)
     return {"replica": replica, "safety": case["safety"],
             **{k: r[k] for k in SEED_COLUMNS[3:] + ("seed", "strain_rate", "wall_time")}}
+
+
+def _within(rows, key: str, limit: float) -> int:
+    """How many rows have rows[key] (not None) <= limit."""
+    return int(sum(r[key] is not None and r[key] <= limit for r in rows))
 
 
 def _mean_se(x) -> tuple[float, float | None]:
@@ -417,8 +429,8 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
            "peak_stress_mean": float(peaks.mean()), "peak_stress_sd": float(peaks.std(ddof=1)) if n > 1 else None,
            # P1 statistics over the runs that reached P1 (the others report their last state)
            "runs_with_p1": len(at_p1),
-           "band_within_10_deg": int(sum(r["angle_to_mohr_coulomb_deg"] is not None
-                                         and r["angle_to_mohr_coulomb_deg"] <= 10.0 for r in at_p1)),
+           "band_within_10_deg": _within(at_p1, "angle_to_mohr_coulomb_deg", 10.0),
+           "direction_within_10_deg": _within(at_p1, "direction_to_mohr_coulomb_deg", 10.0),
            "fracture_degree_mean": float(np.mean([r["fracture_degree"] for r in at_p1])) if at_p1 else None,
            "wall_time": float(sum(r["wall_time"] for r in runs))}
     if check_rate:
@@ -486,7 +498,8 @@ def run(args) -> dict:
         res = ensemble(seeds, replicas=args.replicas, strain_rate=args.strain_rate, check_rate=args.check_rate,
                        workers=args.workers, out=args.out, **kw)
         if not args.json:
-            for k in ("seeds", "peak_stress_mean", "peak_stress_sd", "band_within_10_deg", "fracture_degree_mean"):
+            for k in ("seeds", "peak_stress_mean", "peak_stress_sd", "band_within_10_deg", "direction_within_10_deg",
+                      "fracture_degree_mean"):
                 print(f"{k:24s} {res[k]}")
             if args.check_rate:
                 print(f"{'peak change per seed':24s} {res['rate_check']['peak_change']}")

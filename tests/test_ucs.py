@@ -14,6 +14,9 @@ def test_small_ucs_reports_p1_after_the_peak(top):
     assert r["fracture_degree"] > r["fracture_degree_at_peak"] >= 0.0
     assert r["fracture_degree"] == pytest.approx(r["fracture_degree_tensile"] + r["fracture_degree_shear"])
     assert 0.0 <= r["band_angle_deg"] < 180.0 and 0.0 <= r["angle_to_mohr_coulomb_deg"] <= 60.0
+    # the direction (largest cluster's covariance axis) and its distance to 60 / 120 deg
+    a = r["crack_angle_deg"]
+    assert r["direction_to_mohr_coulomb_deg"] == pytest.approx(min(abs(a - 60.0), abs(a - 120.0)), abs=1e-12)
     assert r["energy_residual"] < 0.01
     assert r["top"] == top and r["records"] == 600
     # plane strain: the slopes are E/(1 - nu^2) and nu/(1 - nu); reported E, nu are the material's
@@ -109,6 +112,10 @@ def test_ensemble_statistics_and_rate_check_over_seeds(tmp_path):
     assert rc["strain_rate"] == 0.2
     assert rc["peak_change"] == pytest.approx((half / peaks - 1).tolist(), rel=1e-12)
     assert rc["mean_peak_change"] == pytest.approx(half.mean() / peaks.mean() - 1, rel=1e-12)
+    for key, count in (("angle_to_mohr_coulomb_deg", "band_within_10_deg"),
+                       ("direction_to_mohr_coulomb_deg", "direction_within_10_deg")):
+        assert e[count] == sum(r[key] is not None and r[key] <= 10.0 for r in e["rows"] if r["report_strain"])
+    assert e["rows"][1]["crack_angle_deg"] == single["crack_angle_deg"]
     assert json.loads((tmp_path / "ensemble.json").read_text())["seeds"] == [1, 2]
     assert (tmp_path / "seed_1" / "ucs.json").exists() and (tmp_path / "ensemble.md").read_text().count("\n") == 9
     with pytest.raises(InputError, match="distinct"):
