@@ -28,7 +28,7 @@ FIDELITY = {
         "reference": ["--elements", "91612"],
         "calibrate": [],
         "ucs": ["--particles", "13097", "--strain-rate", "0.025"],
-        "gf": ["--synthetic-gf", "60", "--copies", "32"],  # about 1 min; the default 128 copies: 3.5 min
+        "gf": ["--synthetic-gf", "60", "--copies", "32"],  # about 25 s; the default 128 copies: 2.5-3.5 min
     },
     "accurate": {
         "reference": ["--elements", "183224"],
