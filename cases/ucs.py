@@ -500,11 +500,11 @@ def run(args) -> dict:
         if not args.json:
             for k in ("seeds", "peak_stress_mean", "peak_stress_sd", "band_within_10_deg", "direction_within_10_deg",
                       "fracture_degree_mean"):
-                print(f"{k:24s} {res[k]}")
+                print(f"{k:30s} {res[k]}")
             if args.check_rate:
-                print(f"{'peak change per seed':24s} {res['rate_check']['peak_change']}")
-                print(f"{'its standard error':24s} {res['rate_check']['peak_change_se']}")
-                print(f"{'change of the mean peak':24s} {res['rate_check']['mean_peak_change']}")
+                print(f"{'peak change per seed':30s} {res['rate_check']['peak_change']}")
+                print(f"{'its standard error':30s} {res['rate_check']['peak_change_se']}")
+                print(f"{'change of the mean peak':30s} {res['rate_check']['mean_peak_change']}")
         return res
     res = run_ucs(strain_rate=args.strain_rate, out=args.out, **kw)
     if args.check_rate:
@@ -518,8 +518,9 @@ def run(args) -> dict:
         write_json(Path(args.out) / "ucs.json", res)
     if not args.json:
         for k in ("particles", "peak_stress", "strain_at_peak", "youngs_modulus", "poisson_ratio", "report_strain",
-                  "fracture_degree", "crack_angle_deg", "through_going", "energy_residual", "wall_time"):
-            print(f"{k:24s} {res[k]}")
+                  "fracture_degree", "band_angle_deg", "angle_to_mohr_coulomb_deg", "crack_angle_deg",
+                  "direction_to_mohr_coulomb_deg", "through_going", "energy_residual", "wall_time"):
+            print(f"{k:30s} {res[k]}")
     return res
 
 
