@@ -35,8 +35,8 @@ def two_parameter(packing: Packing, target: Material, interface: str = "friction
 
     def solve(rho, c=1.0):
         if (rho, c) not in solved:
-            solved[rho, c] = solve_scene(dataclasses.replace(scene, calibration=c), interface_factor=c,
-                                         shear_factor=rho / rho0, descriptors=False)
+            solved[rho, c] = solve_scene(dataclasses.replace(scene, calibration=c, shear_calibration=rho / rho0),
+                                         interface_factor=c, descriptors=False)
         return solved[rho, c]
 
     before = solve(rho0)

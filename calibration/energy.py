@@ -177,17 +177,15 @@ def load_bearing(packing: Packing, gap=None) -> Packing:
     return Packing(packing.x[keep], packing.y[keep], packing.r[keep], packing.width, packing.height, info)
 
 
-def solve_scene(scene: Scene, interface_factor: float = 1.0, shear_factor: float = 1.0,
-                descriptors: bool = True) -> dict:
+def solve_scene(scene: Scene, interface_factor: float = 1.0, descriptors: bool = True) -> dict:
     """Static solve of a scene: energy parts, interior strain and moduli, and (unless
     descriptors=False) the solve-free descriptors of calibration.descriptors.
 
     interface_factor multiplies the particle-platen springs (each particle's own
     half-spring against steel, kn = 2 E t), as the scene's `calibration` multiplies the
     bonds: k' = alpha k for every spring of the particle system (paper Eq. 4).
-    shear_factor multiplies the bonds' ks alone (kn and ks calibrated separately).
-    Both act on the built run before the static solve, which reads the springs then
-    (no time stepping follows, so the run's time step needs no update).
+    It acts on the built run before the static solve, which reads the springs then (no
+    time stepping follows, so the run's time step needs no update).
     """
     t0 = time.perf_counter()
     run = scene.build()
@@ -198,7 +196,6 @@ def solve_scene(scene: Scene, interface_factor: float = 1.0, shear_factor: float
     if run.pl is not None:
         run.iface["kn"] = run.iface["kn"] * interface_factor
         run.iface["ks"] = run.iface["ks"] * interface_factor
-    run.dem.bonds.ks[:] *= checks.positive("shear_factor", shear_factor)
     t1 = time.perf_counter()
     described = describe(run, scene.loading.value) if descriptors else {}
     t_describe = time.perf_counter() - t1

@@ -7,10 +7,12 @@ in y (one pinned in x) and the top particles driven down at a ramped velocity (t
 paper), free in x (--top free, both ends frictionless) or held in x (--top held, a rough
 top end), or FE steel platens with a frictional interface (--platens steel). With --hold
 the loading waits after breaks until the specimen is calm (hold_until_calm).
-Stiffness: the strain-energy equivalence of paper Eq. 2-4 applied to this specimen
-itself: one static solve at 1 MPa between rigid frictionless platens gives
-alpha = U_dem/U_fem against the plane-strain closed form, and every spring is scaled
-by alpha (not the fitted alpha(N) law).
+Stiffness (--stiffness energy, the default): the strain-energy equivalence of paper
+Eq. 2-4 applied to this specimen itself: one static solve at 1 MPa between rigid
+frictionless platens gives alpha = U_dem/U_fem against the plane-strain closed form, and
+every spring is scaled by alpha (not the fitted alpha(N) law); its nu is then what the
+baseline ks/kn = G/E gives. --stiffness two-parameter sets ks/kn for the material's nu
+and one factor for its E (calibration.elastic).
 Report point P1: the first post-peak record at which a crack cluster cuts the specimen:
 it joins two opposite faces (through-going) or an end face and a lateral face at discs at
 least min(W, H) less two mean diameters apart (the single shear fracture of a compression test; see
@@ -28,6 +30,7 @@ from tqdm import tqdm
 
 from brittle import checks
 from brittle.atomic import write_json, write_text
+from calibration.elastic import RATIO_RANGE, two_parameter
 from calibration.energy import macro_moduli
 from calibration.gf import run_all
 from coupling.output import VtkSeries, write_csv
@@ -52,6 +55,7 @@ STRAIN_RATE = 0.025
 # ratio while loading at 0.025 /s is about 1e-4), for at most MAX_HOLD_TRANSITS transits
 CALM_RATIO = 1e-3
 MAX_HOLD_TRANSITS = 200
+STIFFNESS = ("energy", "two-parameter")  # stiffness_factors
 UCS_MATERIAL = Material(E=30e9, nu=0.22, rho=2500.0, tensile_strength=3e6, cohesion=3e6, friction_angle=30.0)
 PAPER = {"fracture_degree": 0.042, "crack_angle_deg": 64.0, "penetration": [1.53, 1.69],
          "report_strain": 258e-6, "mohr_coulomb_angle_deg": 60.0}
@@ -73,8 +77,28 @@ def energy_alpha(pack, material: Material) -> float:
     return s["energy_dem"] / analytic_energy(1e6, pack.width, H, material.E, material.nu, material.thickness)
 
 
+def stiffness_factors(pack, material: Material, stiffness: str = "energy") -> dict:
+    """The bonds' calibration of the uniaxial pack: 'energy' (the paper's Eq. 2-4 on the
+    specimen itself: alpha = energy_alpha on kn and ks, their ratio left at G/E) or
+    'two-parameter' (calibration.elastic.two_parameter: ks/kn set for the material's nu, then
+    one factor for its E, measured in the interior between the calibration's steel
+    platens). Returns the stiffness rule, alpha (on kn and ks) and shear_calibration (on ks
+    alone)."""
+    checks.choice("stiffness", stiffness, STIFFNESS)
+    if stiffness == "energy":
+        return {"stiffness": stiffness, "alpha": energy_alpha(pack, material), "shear_calibration": 1.0}
+    out = two_parameter(pack, material)
+    if not out["reachable"]:
+        lo, hi = out["nu_reachable"]
+        raise checks.InputError(f"stiffness='two-parameter': nu={material.nu} is outside the {lo:.3f} ... {hi:.3f} "
+                                f"this packing's springs reach (ks/kn in {RATIO_RANGE})")
+    return {"stiffness": stiffness, "alpha": float(out["kn_factor"]),
+            "shear_calibration": float(out["ratio"] / out["ratio_baseline"]), "shear_ratio": float(out["ratio"])}
+
+
 def build(pack, material, *, platens="none", strain_rate=STRAIN_RATE, ramp_fraction=0.05, alpha=1.0,
-          platen_friction=0.3, local_damping=0.7, safety=0.8, skin=None, platen_model="fe-dynamic", top="free"):
+          shear_calibration=1.0, platen_friction=0.3, local_damping=0.7, safety=0.8, skin=None,
+          platen_model="fe-dynamic", top="free"):
     """The loaded scene: top velocity v = strain_rate * H, ramped over ramp_fraction of the
     time to 1000 microstrain; Cundall local damping (PFC's default 0.7 for quasi-static
     tests; its dissipation is booked in the ledger)."""
@@ -85,7 +109,8 @@ def build(pack, material, *, platens="none", strain_rate=STRAIN_RATE, ramp_fract
                                 "with steel platens the top end is set by platen_friction")
     H = pack.extent[3] - pack.extent[1]
     v = checks.positive("strain_rate", strain_rate) * H
-    kw = dict(calibration=alpha, local_damping=local_damping, safety=safety, contacts=True, skin=skin)
+    kw = dict(calibration=alpha, shear_calibration=shear_calibration, local_damping=local_damping, safety=safety,
+              contacts=True, skin=skin)
     ramp = Velocity(-v, ramp_time=ramp_fraction * 1e-3 / strain_rate)  # in the run's own dt
     if platens == "none":
         run = Scene(pack, material, platens=None, loading=ramp, **kw).build()
@@ -169,7 +194,7 @@ def hold_until_calm(run, breaks: int, check: int, calm: float, max_checks: int) 
 def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE, strain_limit=1.2e-3,
             records=600, frames=12, seed=1, out=None, progress=True, material=UCS_MATERIAL,
             local_damping=0.7, platen_friction=0.3, safety=0.8, skin=None, platen_model="fe-dynamic",
-            top="free", hold=False, calm=CALM_RATIO, max_hold=MAX_HOLD_TRANSITS) -> dict:
+            top="free", hold=False, calm=CALM_RATIO, max_hold=MAX_HOLD_TRANSITS, stiffness="energy") -> dict:
     """Load through the peak into softening: to strain_limit, or below half the peak once
     P1 (a crack cluster that cuts the specimen, after the peak) has been seen. With
     `hold`, the loading stops after every break until the specimen is calm
@@ -184,9 +209,9 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     max_hold = checks.positive_int("max_hold", max_hold)
     checks.positive("strain_rate", strain_rate)
     pack = ucs_pack(checks.positive_int("particles", particles, minimum=50), seed)
-    alpha = energy_alpha(pack, material)
-    run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=alpha,
-                local_damping=local_damping, platen_friction=platen_friction, safety=safety, skin=skin,
+    factors = stiffness_factors(pack, material, stiffness)
+    run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=factors["alpha"],
+                shear_calibration=factors["shear_calibration"], local_damping=local_damping, platen_friction=platen_friction, safety=safety, skin=skin,
                 platen_model=platen_model, top=top)
     probe = Probe(run)
     box = pack.extent
@@ -240,7 +265,7 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
         if p1 is not None and row["stress"] < 0.5 * peak[0]:
             break  # through the peak, past P1 and below half the peak
     bar.close()
-    res = summarize(run, rows, p1, peak, pack, alpha, box, strict)
+    res = summarize(run, rows, p1, peak, pack, factors, box, strict)
     res.update(platens=platens, top=top, seed=seed, records=records, strain_rate=strain_rate,
                hold=bool(hold), **held, wall_time=time.perf_counter() - t0)
     if out:
@@ -253,7 +278,7 @@ def _linear_fit(x, y):
     return np.linalg.lstsq(A, y, rcond=None)[0][0]
 
 
-def summarize(run, rows, p1, peak, pack, alpha, box, strict=None) -> dict:
+def summarize(run, rows, p1, peak, pack, factors, box, strict=None) -> dict:
     s = np.array([r["stress"] for r in rows])
     e = np.array([r["strain"] for r in rows])
     lat = np.array([r["lateral_strain"] for r in rows])
@@ -265,7 +290,7 @@ def summarize(run, rows, p1, peak, pack, alpha, box, strict=None) -> dict:
     E, nu = macro_moduli(ratio, -1.0, slope)
     theta = 45.0 + 0.5 * run.scene.material.friction_angle  # Mohr-Coulomb plane to the minor stress (x)
     final = rows[-1]
-    res = {"particles": int(pack.n), "bonds": int(run.dem.bonds.n), "alpha": float(alpha),
+    res = {"particles": int(pack.n), "bonds": int(run.dem.bonds.n), **factors,
            "peak_stress": float(peak[0]), "strain_at_peak": float(peak[1]), "fracture_degree_at_peak": float(peak[2]),
            "step_at_peak": int(peak[3]),
            "youngs_modulus": float(E), "poisson_ratio": float(nu), "plane_strain_modulus": float(slope),
@@ -463,6 +488,9 @@ def add_parser(sub):
                    help="steel platens: interface mu (default 0.3; refused without platens)")
     p.add_argument("--safety", type=float, default=0.8,
                    help="time step as a fraction of the critical one, in (0, 1] (default %(default)g)")
+    p.add_argument("--stiffness", choices=STIFFNESS, default="energy",
+                   help="energy: the paper's one factor alpha = U_dem/U_fem on kn and ks (default); "
+                        "two-parameter: ks/kn set for the material's nu, then one factor for E")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--seeds", type=int, nargs="+",
                    help="an ensemble of packing seeds instead of --seed: per-seed table and statistics "
@@ -491,7 +519,7 @@ def run(args) -> dict:
     friction = 0.3 if args.platen_friction is None else args.platen_friction
     kw = dict(particles=args.particles, platens=args.platens, strain_limit=args.strain_limit, seed=args.seed,
               local_damping=args.local_damping, platen_friction=friction, top=args.top,
-              records=args.records, hold=args.hold, safety=args.safety)
+              records=args.records, hold=args.hold, safety=args.safety, stiffness=args.stiffness)
     if args.seeds or args.replicas != 1:
         seed = kw.pop("seed")
         seeds = args.seeds or [seed]

@@ -88,6 +88,7 @@ class Scene:
     material: Material = field(default_factory=Material)
     stiffness: str = "baseline"
     calibration: object = 1.0            # global factor or per-bond array multiplying kn, ks
+    shear_calibration: float = 1.0       # factor on ks alone (kn, ks calibrated apart: calibration.elastic)
     gap: float | None = None             # bond gap tolerance (default: the packing's)
     platens: PlatenSpec | None = field(default_factory=PlatenSpec)
     interface: str = "frictionless"
@@ -111,6 +112,7 @@ class Scene:
         if not isinstance(self.loading, (Pressure, Velocity, Servo)):
             raise checks.InputError(f"loading={self.loading!r} must be Pressure(...), Velocity(...) or Servo(...)")
         checks.positive_int("quasi_static_every", self.quasi_static_every)
+        checks.positive("shear_calibration", self.shear_calibration)
 
     def build(self) -> "CoupledRun":
         return CoupledRun(self)
@@ -136,6 +138,7 @@ class CoupledRun:
         else:
             coordination_stiffness(bonds, p.r, mat, p.width * p.height)
         bonds.scale_stiffness(scene.calibration)
+        bonds.ks *= scene.shear_calibration
         bonds.set_strength(mat)
         contacts = scene.contacts if scene.contacts is not None else bool(
             np.isfinite(mat.tensile_strength) or np.isfinite(mat.cohesion))

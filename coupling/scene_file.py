@@ -46,6 +46,7 @@ SCHEMA = {
                  "cohesion": (float, 1e-3, INF, "Pa"), "friction_angle": (float, 0.0, 89.9, "deg"),
                  "contact_friction": (float, 0.0, 10.0, ""), "fracture_energy": (float, 0.0, 1e7, "J/m^2")},
     "bonds": {"stiffness": (str, None, None, ("baseline", "coordination")), "calibration": (float, 1e-6, 1e6, ""),
+              "shear_calibration": (float, 1e-6, 1e6, ""),
               "gap": (float, -1.0, 1.0, "m"), "model": (str, None, None, ("brittle", "softening")),
               "fracture_correction": (bool, None, None, "")},
     "platens": {"model": (str, None, None, ("fe-static", "fe-dynamic", "rigid", "none")),
@@ -145,7 +146,8 @@ def scene_from_file(path) -> tuple[Scene, dict]:
     run = cfg.get("run", {})
     iface = cfg.get("interface", {})
     scene = Scene(_packing(cfg["packing"], Path(path).parent), mat, stiffness=bonds.get("stiffness", "baseline"),
-                  calibration=bonds.get("calibration", 1.0), gap=bonds.get("gap"),
+                  calibration=bonds.get("calibration", 1.0), shear_calibration=bonds.get("shear_calibration", 1.0),
+                  gap=bonds.get("gap"),
                   platens=None if model == "none" else PlatenSpec(model=model, **pl),
                   interface=iface.get("kind", "frictionless"), interface_friction=iface.get("friction"),
                   loading=loading, local_damping=run.get("local_damping", 0.0),

@@ -135,6 +135,21 @@ def test_two_parameter_calibration_of_a_hex_lattice():
     assert not high["reachable"] and high["nu_reachable"][1] < 0.3
 
 
+def test_shear_calibration_scales_ks_alone_before_the_time_step():
+    """Scene.shear_calibration multiplies ks only, on top of `calibration` (kn and ks), when
+    the run is built, so that the explicit time step sees the calibrated springs; a factor
+    <= 0 is refused by name."""
+    p = hex_lattice(120, 0.02, 0.02)
+    base = Scene(p, platens=None, calibration=1.5).build()
+    soft = Scene(p, platens=None, calibration=1.5, shear_calibration=0.25).build()
+    np.testing.assert_array_equal(soft.dem.bonds.kn, base.dem.bonds.kn)
+    np.testing.assert_allclose(soft.dem.bonds.ks, 0.25 * base.dem.bonds.ks, rtol=1e-15)
+    assert soft.dem.dt_crit >= base.dem.dt_crit  # softer springs: no smaller a critical step
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(InputError, match="shear_calibration"):
+            Scene(p, platens=None, shear_calibration=bad)
+
+
 @pytest.mark.parametrize("bad", ["0", "6", "x", "", " , ", "1,7", "2.5", "-1"])
 def test_invalid_conditions_are_refused(bad):
     with pytest.raises(InputError, match="conditions=.*allowed"):

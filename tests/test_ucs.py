@@ -149,3 +149,24 @@ def test_replicas_sample_one_packing_at_time_steps_a_user_can_type(tmp_path):
     for bad, match in ((0, "replicas=0"), (101, "replicas=101")):
         with pytest.raises(InputError, match=match):
             ensemble([1], replicas=bad, **kw)
+
+
+def test_two_parameter_stiffness_sets_the_poisson_ratio():
+    """--stiffness two-parameter: ks/kn from calibration.elastic for the material's nu, one
+    factor for E; the uniaxial run then shows nu near 0.22 (its lateral strain ratio; the
+    energy rule gives about 0.16) and E near 30 GPa; a nu the springs cannot reach is
+    refused with the reachable range."""
+    import dataclasses
+
+    from brittle.checks import InputError
+    from cases.ucs import UCS_MATERIAL, stiffness_factors, ucs_pack
+
+    r = run_ucs(particles=1500, strain_rate=0.4, progress=False, stiffness="two-parameter")
+    assert r["stiffness"] == "two-parameter" and 0.0 < r["shear_calibration"] < 1.0
+    assert r["poisson_ratio"] == pytest.approx(0.22, abs=0.02)
+    assert r["youngs_modulus"] == pytest.approx(30e9, rel=0.05)
+    pack = ucs_pack(1500, 1)
+    with pytest.raises(InputError, match=r"nu=0.45 is outside the .* this packing's springs reach"):
+        stiffness_factors(pack, dataclasses.replace(UCS_MATERIAL, nu=0.45), "two-parameter")
+    with pytest.raises(InputError, match="stiffness"):
+        stiffness_factors(pack, UCS_MATERIAL, "paper")
