@@ -125,7 +125,7 @@ def _lean_bonds(n, q, v, f, bi, bj, L0, ratio_i, kn, ks, us, dt, check, f_t, f_c
 def _against_target(rate: float, target: float = 1e8) -> str:
     """'1.03x the target (met)' or '0.97x the target (3.0 % short)'."""
     x = rate / target
-    return f"{x:.3f}x the target ({'met' if x >= 1.0 else f'{100 * (1 - x):.1f} % short'})"
+    return f"{x:.3f}x the target ({'met' if x >= 1.0 else f'{100 * (1 - x):.2g} % short'})"
 
 
 def _copy(t):

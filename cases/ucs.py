@@ -383,7 +383,7 @@ def _ucs_case(case: dict) -> dict:
     case = dict(case)
     replica = case.pop("replica")
     r = run_ucs(progress=False, **case)
-    return {"replica": replica, "safety": case["safety"],
+    return {"replica": replica, "safety": case["safety"], "stiffness": r["stiffness"],
             **{k: r[k] for k in SEED_COLUMNS[3:] + ("seed", "strain_rate", "wall_time")}}
 
 
@@ -448,7 +448,8 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
     peaks = np.array([r["peak_stress"] for r in rows])
     by_seed = peaks.reshape(len(seeds), replicas)
     at_p1 = [r for r in rows if r["report_strain"] is not None]
-    res = {"seeds": seeds, "replicas": replicas, "strain_rate": strain_rate, "rows": rows,
+    res = {"seeds": seeds, "replicas": replicas, "strain_rate": strain_rate, "stiffness": rows[0]["stiffness"],
+           "rows": rows,
            "per_seed": [dict(zip(("seed", "peak_stress_mean", "peak_stress_se"), (s, *_mean_se(p))))
                         for s, p in zip(seeds, by_seed)],
            "peak_stress_mean": float(peaks.mean()), "peak_stress_sd": float(peaks.std(ddof=1)) if n > 1 else None,

@@ -137,8 +137,19 @@ NO_SKIP = np.empty(0, dtype=np.int64)
 
 
 def skip_lists(i, j, n: int):
-    """The excluded pairs (i, j), i < j, as pairs_kernel takes them: (skip_ptr, skip_j)."""
-    keys = np.sort(np.asarray(i, dtype=np.int64) * n + np.asarray(j, dtype=np.int64))
+    """The excluded pairs (i, j) of n discs (either order) as pairs_kernel takes them:
+    (skip_ptr, skip_j), each disc's partners above it, sorted."""
+    i, j = np.asarray(i, dtype=np.int64), np.asarray(j, dtype=np.int64)
+    if i.shape != j.shape or i.ndim != 1:
+        raise InputError(f"skip pairs: i and j have shapes {i.shape} and {j.shape}; two 1-D arrays of one length "
+                         "are required")
+    lo, hi = np.minimum(i, j), np.maximum(i, j)
+    bad = np.flatnonzero((lo < 0) | (hi >= n) | (lo == hi))
+    if bad.size:
+        k = bad[0]
+        raise InputError(f"skip pair {k} = ({int(i[k])}, {int(j[k])}): indices must be two different discs "
+                         f"in 0 ... {n - 1}")
+    keys = np.sort(lo * n + hi)
     return np.searchsorted(keys // n, np.arange(n + 1)).astype(np.int64), keys % n
 
 
@@ -154,4 +165,6 @@ def pairs_within(x, y, r, gap, skip=None):
     skip_ptr, skip_j = skip if skip is not None else (np.zeros(x.size + 1, dtype=np.int64), NO_SKIP)
     if skip_ptr.size != x.size + 1:
         raise InputError(f"skip lists are for {skip_ptr.size - 1} discs; {x.size} given")
+    if skip_ptr[0] != 0 or skip_ptr[-1] != skip_j.size or np.any(np.diff(skip_ptr) < 0):
+        raise InputError("skip lists are not of skip_lists(): pointers must rise from 0 to the partner count")
     return pairs_kernel(x, y, r, gap, skip_ptr, skip_j)

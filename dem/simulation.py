@@ -433,6 +433,9 @@ class Simulation:
                                         f"{current.shape}: it belongs to another scene")
             current[...] = d[k]
         self.contact_arrays = {k[8:]: np.array(d[k]) for k in d if k.startswith("contact_")}
+        keys = self.contact_arrays["i"] * self.n + self.contact_arrays["j"]
+        if np.any(np.diff(keys) <= 0):  # rebuild_contacts carries shear history by sorted keys
+            raise checks.InputError("checkpoint contact list is not sorted by (i, j): it was not written by brittle")
         self.step_count, self.time = int(d["step_count"]), float(d["time"])
         self.rebuilds, self.ramp_steps = int(d["rebuilds"]), int(d["ramp_steps"])
         self.local_damping = float(d["local_damping"])

@@ -144,7 +144,7 @@ def test_shear_calibration_scales_ks_alone_before_the_time_step():
     soft = Scene(p, platens=None, calibration=1.5, shear_calibration=0.25).build()
     np.testing.assert_array_equal(soft.dem.bonds.kn, base.dem.bonds.kn)
     np.testing.assert_allclose(soft.dem.bonds.ks, 0.25 * base.dem.bonds.ks, rtol=1e-15)
-    assert soft.dem.dt_crit >= base.dem.dt_crit  # softer springs: no smaller a critical step
+    assert soft.dem.dt_crit > 1.1 * base.dem.dt_crit  # seen at build: the softer shear springs allow a larger step
     for bad in (0.0, -1.0, float("nan")):
         with pytest.raises(InputError, match="shear_calibration"):
             Scene(p, platens=None, shear_calibration=bad)

@@ -1,10 +1,12 @@
 """Kernel bookkeeping: measured energies independent of how a run is cut into calls, the
-drift check of the contact list, the NaN-propagating max speed."""
+drift check of the contact list, the shear history a rebuild carries over, the
+NaN-propagating max speed."""
 import math
 
 import numpy as np
 import pytest
 
+from brittle.checks import InputError
 from dem import kernels as kr
 from dem.bonds import baseline_stiffness, install_bonds
 from dem.material import Material
@@ -14,12 +16,12 @@ from dem.simulation import Simulation
 MAT = Material(E=30e9, nu=0.22, tensile_strength=3e6, cohesion=3e6, friction_angle=30.0)
 
 
-def pulled(n=300, size=0.01, seed=3):
+def pulled(n=300, size=0.01, seed=3, skin=None):
     p = random_packing(n, size, size, radius=size / math.sqrt(n * math.pi), seed=seed)
     b = install_bonds(p.x, p.y, p.r, p.default_gap, MAT.thickness)
     baseline_stiffness(b, MAT)
     b.set_strength(MAT)
-    sim = Simulation(p.x, p.y, p.r, b, MAT, local_damping=0.2)
+    sim = Simulation(p.x, p.y, p.r, b, MAT, local_damping=0.2, skin=skin)
     sim.fix(p.y < p.y.min() + 2 * p.r.mean())
     sim.fix(p.y > p.y.max() - 2 * p.r.mean(), dofs=("y",), velocity=2.0)
     return sim
@@ -48,6 +50,31 @@ def test_stale_contact_list_only_when_a_disc_really_drifted():
     diag[kr.MAX_DRIFT] = 7.0  # a loose bound: reset to the true drift
     assert not kr.stale(q, q_ref, diag, 0.51)
     assert diag[kr.MAX_DRIFT] == pytest.approx(0.5, rel=1e-15)
+
+
+def test_rebuild_keeps_the_shear_history_of_surviving_contacts_only():
+    """rebuild_contacts carries each contact's stored shear displacement over by its (i, j)
+    key; a new candidate starts at zero; bonded pairs never become contacts; a checkpoint
+    whose contact list is out of order is refused (the carry-over relies on it)."""
+    sim = pulled(skin=1.5e-4)  # a wide skin (0.5 r): unbonded candidates
+    sim.run(3000)
+    c = sim.contact_arrays
+    assert c["i"].size > 15
+    c["us"][:] = np.arange(1.0, c["i"].size + 1)  # a distinct history per contact
+    old = {(int(a), int(b)): u for a, b, u in zip(c["i"], c["j"], c["us"])}
+    sim.skin *= 3.0  # same positions, a wider search: every old pair stays, new ones join
+    sim.rebuild_contacts()
+    new = sim.contact_arrays
+    kept = [(int(a), int(b)) in old for a, b in zip(new["i"], new["j"])]
+    assert sum(kept) == len(old) and new["i"].size > len(old)
+    for a, b, u, k in zip(new["i"], new["j"], new["us"], kept):
+        assert u == (old[int(a), int(b)] if k else 0.0)
+    bonded = set(zip(sim.bonds.i.tolist(), sim.bonds.j.tolist()))
+    assert not bonded & set(zip(new["i"].tolist(), new["j"].tolist()))
+    st = sim.state()
+    st["contact_i"], st["contact_j"] = st["contact_i"][::-1].copy(), st["contact_j"][::-1].copy()
+    with pytest.raises(InputError, match="not sorted"):
+        pulled(skin=1.5e-4).load_state(st)
 
 
 def test_abs_max_is_the_max_magnitude_and_propagates_nan():

@@ -60,6 +60,14 @@ def test_pairs_skip_the_excluded_pairs_only():
     assert np.array_equal(pairs_within(x, y, r, 0.1, skip_lists([], [], n))[1], bj)
     with pytest.raises(InputError, match="skip lists are for 699 discs; 700 given"):
         pairs_within(x, y, r, 0.1, skip_lists([], [], n - 1))
+    swapped = skip_lists(np.concatenate([bj[drop], far_j]), np.concatenate([bi[drop], far_i]), n)
+    np.testing.assert_array_equal(pairs_within(x, y, r, 0.1, swapped)[1], bj[~drop])  # either order
+    for a, b in (([0], [n]), ([-1], [3]), ([5], [5])):
+        with pytest.raises(InputError, match="two different discs in 0 ... 699"):
+            skip_lists(a, b, n)
+    ptr, partners = skip_lists(bi[drop], bj[drop], n)
+    with pytest.raises(InputError, match="pointers must rise"):
+        pairs_within(x, y, r, 0.1, (ptr[::-1].copy(), partners))
 
 
 def test_pairs_sparse_and_degenerate_sets():

@@ -59,6 +59,14 @@ def test_bad_values_are_refused_with_key_and_range(tmp_path, edit, message):
         read(path)
 
 
+def test_bond_calibration_keys_reach_the_scene(tmp_path):
+    path = write(tmp_path, GOOD.replace("[platens]", "[bonds]\ncalibration = 1.2\nshear_calibration = 0.5\n[platens]"))
+    scene, _ = scene_from_file(path)
+    assert scene.calibration == 1.2 and scene.shear_calibration == 0.5
+    with pytest.raises(InputError, match=r"\[bonds\] shear_calibration=0.0 is outside"):
+        read(write(tmp_path, GOOD.replace("[platens]", "[bonds]\nshear_calibration = 0.0\n[platens]")))
+
+
 def test_radius_in_mm_by_mistake_does_not_fit_the_box(tmp_path):
     with pytest.raises(InputError, match="does not fit the box"):
         scene_from_file(write(tmp_path, GOOD.replace("radius = 0.55e-3", "radius = 0.55")))
