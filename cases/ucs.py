@@ -199,7 +199,9 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     P1 (a crack cluster that cuts the specimen, after the peak) has been seen. With
     `hold`, the loading stops after every break until the specimen is calm
     (hold_until_calm, checked every wave transit of the width; max_hold transits at
-    most), so that every break cascade runs out at the load that started it. The peak is
+    most), so that every break cascade runs out at the load that started it. With `out`,
+    VTK frames of particles and bonds every records/frames records, at P1 and at the end.
+    The peak is
     tracked at that check interval, the curve and P1 at the records."""
     t0 = time.perf_counter()
     strain_limit = checks.positive("strain_limit", strain_limit)
@@ -226,6 +228,7 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     bar = tqdm(total=total_steps, desc=f"ucs {pack.n} discs", unit="step", file=sys.stderr,
                disable=not progress, mininterval=2.0)
     k = moved = breaks = 0
+    frame = False
     while moved < total_steps:
         todo = every
         while todo > 0:
@@ -252,18 +255,22 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
                "fracture_degree": deg.total, "fracture_degree_tensile": deg.tensile,
                "fracture_degree_shear": deg.shear, **e}
         rows.append(row)
+        frame = k % frame_every == 0
         if row["stress"] < peak[0] and row["step"] > peak[3] and (p1 is None or strict is None):
             through, cut = crack_state(run, box)
             if p1 is None and cut:
                 p1 = {"row": row, "state": indices.fracture_state_of(run.dem, box=box, reference=True),
                       "q": run.dem.q.copy(), "breaks": rec}
+                frame = True  # the report point is a frame
             if strict is None and through:
                 strict = {"row": row, "state": indices.fracture_state_of(run.dem, box=box, reference=True)}
-        if series is not None and k % frame_every == 0:
+        if series is not None and frame:
             series.write(run)
         k += 1
         if p1 is not None and row["stress"] < 0.5 * peak[0]:
             break  # through the peak, past P1 and below half the peak
+    if series is not None and not frame:
+        series.write(run)  # and the last state
     bar.close()
     res = summarize(run, rows, p1, peak, pack, factors, box, strict)
     res.update(platens=platens, top=top, seed=seed, records=records, strain_rate=strain_rate,

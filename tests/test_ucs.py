@@ -118,6 +118,13 @@ def test_ensemble_statistics_and_rate_check_over_seeds(tmp_path):
     assert e["rows"][1]["crack_angle_deg"] == single["crack_angle_deg"]
     assert json.loads((tmp_path / "ensemble.json").read_text())["seeds"] == [1, 2]
     assert (tmp_path / "seed_1" / "ucs.json").exists() and (tmp_path / "ensemble.md").read_text().count("\n") == 9
+    # the VTK series has a frame at the report point P1 and at the last record
+    import re
+
+    times = [float(t) for t in re.findall(r'timestep="([^"]+)"', (tmp_path / "seed_1" / "vtk" / "particles.pvd").read_text())]
+    series = np.genfromtxt(tmp_path / "seed_1" / "ucs_series.csv", delimiter=",", names=True)
+    p1 = series["time"][np.argmin(np.abs(series["strain"] - e["rows"][0]["report_strain"]))]
+    assert min(abs(t - p1) for t in times) <= 1e-9 * p1 and times[-1] == pytest.approx(series["time"][-1], rel=1e-9)
     with pytest.raises(InputError, match="distinct"):
         ensemble([1, 1], **kw)
 
