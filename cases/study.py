@@ -120,6 +120,8 @@ def report(results: dict, fidelity: str, wall: float) -> str:
                   _row("Mohr–Coulomb band angle 45° + φ/2 (deg)", f"{theta:g} or {180 - theta:g}", "60"),
                   _row("band angle to Mohr–Coulomb (deg)", u.get("angle_to_mohr_coulomb_deg"),
                        pu["angle_to_mohr_coulomb_deg"]),
+                  _row("covariance angle to Mohr–Coulomb (deg)", u.get("direction_to_mohr_coulomb_deg"),
+                       pu["angle_to_mohr_coulomb_deg"]),
                   _row("energy ledger residual", u["energy_residual"], None), "",
                   "![stress-strain](ucs/stress_strain.png) ![fracture map](ucs/fracture_map.png) "
                   "![rose](ucs/rose.png)", ""]
