@@ -155,7 +155,7 @@ def skip_lists(i, j, n: int):
 
 def pairs_within(x, y, r, gap, skip=None):
     """Pairs (i, j), i < j, int64, sorted by (i, j), with surface gap d_ij − r_i − r_j ≤ gap,
-    less the pairs of `skip` (skip_lists of pairs i < j, e.g. the bonds).
+    less the pairs of `skip` (skip_lists(i, j, n), e.g. of the bonds).
 
     ``gap`` may be negative (only pairs overlapping by more than −gap) or positive
     (a tolerance or a skin). O(N) by a cell list of cell size ≥ 2·r_max + gap.
