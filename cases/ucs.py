@@ -15,8 +15,8 @@ baseline ks/kn = G/E gives. --stiffness two-parameter sets ks/kn for the materia
 and one factor for its E (calibration.elastic).
 Report point P1: the first post-peak record at which a crack cluster cuts the specimen:
 it joins two opposite faces (through-going) or an end face and a lateral face at discs at
-least min(W, H) less two mean diameters apart (the single shear fracture of a compression test; see
-dem.indices.penetration and docs/results.md).
+least min(W, H) less two mean diameters apart (the single shear fracture of a compression
+test; see dem.indices.penetration and docs/results.md).
 """
 from __future__ import annotations
 
@@ -199,10 +199,9 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     P1 (a crack cluster that cuts the specimen, after the peak) has been seen. With
     `hold`, the loading stops after every break until the specimen is calm
     (hold_until_calm, checked every wave transit of the width; max_hold transits at
-    most), so that every break cascade runs out at the load that started it. With `out`,
-    VTK frames of particles and bonds every records/frames records, at P1 and at the end.
-    The peak is
-    tracked at that check interval, the curve and P1 at the records."""
+    most), so that every break cascade runs out at the load that started it. The peak is
+    tracked at that check interval, the curve and P1 at the records. With `out`, VTK frames
+    of particles and bonds every records/frames records, at P1 and at the end."""
     t0 = time.perf_counter()
     strain_limit = checks.positive("strain_limit", strain_limit)
     records = checks.positive_int("records", records)
@@ -213,8 +212,8 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     pack = ucs_pack(checks.positive_int("particles", particles, minimum=50), seed)
     factors = stiffness_factors(pack, material, stiffness)
     run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=factors["alpha"],
-                shear_calibration=factors["shear_calibration"], local_damping=local_damping, platen_friction=platen_friction, safety=safety, skin=skin,
-                platen_model=platen_model, top=top)
+                shear_calibration=factors["shear_calibration"], local_damping=local_damping,
+                platen_friction=platen_friction, safety=safety, skin=skin, platen_model=platen_model, top=top)
     probe = Probe(run)
     box = pack.extent
     total_steps = int(strain_limit / strain_rate / run.dt) + run.ramp_steps  # steps with the top moving
