@@ -23,6 +23,7 @@ SUBCOMMANDS = {
     "run": "cases.run_scene",
     "gf": "cases.gf",
     "study": "cases.study",
+    "envelope": "cases.envelope",
 }
 
 

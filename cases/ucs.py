@@ -98,19 +98,24 @@ def stiffness_factors(pack, material: Material, stiffness: str = "energy") -> di
 
 def build(pack, material, *, platens="none", strain_rate=STRAIN_RATE, ramp_fraction=0.05, alpha=1.0,
           shear_calibration=1.0, platen_friction=0.3, local_damping=0.7, safety=0.8, skin=None,
-          platen_model="fe-dynamic", top="free"):
+          platen_model="fe-dynamic", top="free", confinement=0.0):
     """The loaded scene: top velocity v = strain_rate * H, ramped over ramp_fraction of the
     time to 1000 microstrain; Cundall local damping (PFC's default 0.7 for quasi-static
-    tests; its dissipation is booked in the ledger)."""
+    tests; its dissipation is booked in the ledger); with confinement > 0 [Pa] a lateral
+    pressure on both side faces, ramped with the velocity (a biaxial test, Scene.confinement)."""
     checks.choice("platens", platens, ("none", "steel"))
     checks.choice("top", top, ("free", "held"))
+    confinement = checks.non_negative("confinement", confinement)
     if top != "free" and platens != "none":
         raise checks.InputError(f"top={top!r} applies to the particle supports only, allowed with platens='none'; "
                                 "with steel platens the top end is set by platen_friction")
+    if top != "free" and confinement > 0:
+        raise checks.InputError(f"top={top!r} with confinement={confinement:g} Pa: a top disc held in x cannot carry "
+                                "its share of the lateral pressure; allowed: top='free'")
     H = pack.extent[3] - pack.extent[1]
     v = checks.positive("strain_rate", strain_rate) * H
     kw = dict(calibration=alpha, shear_calibration=shear_calibration, local_damping=local_damping, safety=safety,
-              contacts=True, skin=skin)
+              contacts=True, skin=skin, confinement=confinement)
     ramp = Velocity(-v, ramp_time=ramp_fraction * 1e-3 / strain_rate)  # in the run's own dt
     if platens == "none":
         run = Scene(pack, material, platens=None, loading=ramp, **kw).build()
@@ -194,14 +199,17 @@ def hold_until_calm(run, breaks: int, check: int, calm: float, max_checks: int) 
 def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE, strain_limit=1.2e-3,
             records=600, frames=12, seed=1, out=None, progress=True, material=UCS_MATERIAL,
             local_damping=0.7, platen_friction=0.3, safety=0.8, skin=None, platen_model="fe-dynamic",
-            top="free", hold=False, calm=CALM_RATIO, max_hold=MAX_HOLD_TRANSITS, stiffness="energy") -> dict:
+            top="free", hold=False, calm=CALM_RATIO, max_hold=MAX_HOLD_TRANSITS, stiffness="energy",
+            confinement=0.0) -> dict:
     """Load through the peak into softening: to strain_limit, or below half the peak once
     P1 (a crack cluster that cuts the specimen, after the peak) has been seen. With
     `hold`, the loading stops after every break until the specimen is calm
     (hold_until_calm, checked every wave transit of the width; max_hold transits at
     most), so that every break cascade runs out at the load that started it. The peak is
     tracked at that check interval, the curve and P1 at the records. With `out`, VTK frames
-    of particles and bonds every records/frames records, at P1 and at the end."""
+    of particles and bonds every records/frames records, at P1 and at the end. With
+    confinement > 0 [Pa] the sides carry that pressure (a biaxial test); peak_stress is then
+    the axial stress sigma_1 at the peak."""
     t0 = time.perf_counter()
     strain_limit = checks.positive("strain_limit", strain_limit)
     records = checks.positive_int("records", records)
@@ -213,7 +221,8 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     factors = stiffness_factors(pack, material, stiffness)
     run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=factors["alpha"],
                 shear_calibration=factors["shear_calibration"], local_damping=local_damping,
-                platen_friction=platen_friction, safety=safety, skin=skin, platen_model=platen_model, top=top)
+                platen_friction=platen_friction, safety=safety, skin=skin, platen_model=platen_model, top=top,
+                confinement=confinement)
     probe = Probe(run)
     box = pack.extent
     total_steps = int(strain_limit / strain_rate / run.dt) + run.ramp_steps  # steps with the top moving
@@ -272,7 +281,7 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
         series.write(run)  # and the last state
     bar.close()
     res = summarize(run, rows, p1, peak, pack, factors, box, strict)
-    res.update(platens=platens, top=top, seed=seed, records=records, strain_rate=strain_rate,
+    res.update(platens=platens, top=top, seed=seed, records=records, strain_rate=strain_rate, confinement=confinement,
                hold=bool(hold), **held, wall_time=time.perf_counter() - t0)
     if out:
         write_outputs(Path(out), run, rows, p1, res, box)
@@ -498,6 +507,8 @@ def add_parser(sub):
     p.add_argument("--stiffness", choices=STIFFNESS, default="energy",
                    help="energy: the paper's one factor alpha = U_dem/U_fem on kn and ks (default); "
                         "two-parameter: ks/kn set for the material's nu, then one factor for E")
+    p.add_argument("--confinement", type=float, default=0.0,
+                   help="lateral pressure on both sides, Pa (a biaxial test; default 0: uniaxial)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--seeds", type=int, nargs="+",
                    help="an ensemble of packing seeds instead of --seed: per-seed table and statistics "
@@ -526,7 +537,8 @@ def run(args) -> dict:
     friction = 0.3 if args.platen_friction is None else args.platen_friction
     kw = dict(particles=args.particles, platens=args.platens, strain_limit=args.strain_limit, seed=args.seed,
               local_damping=args.local_damping, platen_friction=friction, top=args.top,
-              records=args.records, hold=args.hold, safety=args.safety, stiffness=args.stiffness)
+              records=args.records, hold=args.hold, safety=args.safety, stiffness=args.stiffness,
+              confinement=args.confinement)
     if args.seeds or args.replicas != 1:
         seed = kw.pop("seed")
         seeds = args.seeds or [seed]

@@ -105,6 +105,8 @@ class Scene:
     bond_model: str = "brittle"          # or 'softening' (dem.fracture)
     fracture_correction: bool = False    # the paper's kinetic-energy correction to G_f
     gravity: tuple = (0.0, 0.0)          # m/s^2
+    confinement: float = 0.0             # lateral pressure [Pa] on the side discs (a biaxial test),
+                                         # ramped with the load
 
     def __post_init__(self):
         checks.choice("stiffness", self.stiffness, STIFFNESS_RULES)
@@ -113,6 +115,7 @@ class Scene:
             raise checks.InputError(f"loading={self.loading!r} must be Pressure(...), Velocity(...) or Servo(...)")
         checks.positive_int("quasi_static_every", self.quasi_static_every)
         checks.positive("shear_calibration", self.shear_calibration)
+        checks.non_negative("confinement", self.confinement)
 
     def build(self) -> "CoupledRun":
         return CoupledRun(self)
@@ -155,6 +158,7 @@ class CoupledRun:
             self._particle_supports(gap)
         else:
             self._platens(scene.platens, gap)
+        self.side_particles = self._confine(scene.confinement, gap) if scene.confinement > 0 else None
         K, mass = self.global_stiffness(all_pairs=True)
         idle = np.concatenate([self.dem.idle_frequency(), np.zeros(len(mass) - 3 * self.dem.n)])
         self.dt_crit, limit = static.gershgorin_timestep(K, mass, idle)
@@ -208,6 +212,23 @@ class CoupledRun:
             share = 2 * p.r[top] / (2 * p.r[top]).sum()
             sim.fext[1, top] = -value * p.width * self.scene.material.thickness * share
         self.bottom_particles, self.top_particles = bottom, top
+
+    def _confine(self, pressure, gap):
+        """Confining pressure on the left and right faces: the bonded discs (two bonds or
+        more) within `gap` of a face each carry an inward force p H t d_k / sum(d) of their
+        face (d: diameters), so each face carries p H t (H: specimen height), ramped with the
+        load like a top pressure. Returns the (left, right) discs."""
+        p, sim = self.packing, self.dem
+        held = np.bincount(np.concatenate([sim.bonds.i, sim.bonds.j]), minlength=p.n) >= 2
+        x0, y0, x1, y1 = p.extent
+        faces = (np.flatnonzero((p.x - p.r <= x0 + gap) & held), np.flatnonzero((p.x + p.r >= x1 - gap) & held))
+        for side, sign in zip(faces, (1.0, -1.0)):
+            if side.size == 0:
+                raise checks.InputError(f"confinement={pressure:g} Pa: no bonded particle touches a side face "
+                                        f"within gap={gap:g} m")
+            share = 2 * p.r[side] / (2 * p.r[side]).sum()
+            sim.fext[0, side] += sign * pressure * (y1 - y0) * self.scene.material.thickness * share
+        return faces
 
     def _platens(self, spec: PlatenSpec, gap):
         p, mat = self.packing, self.scene.material

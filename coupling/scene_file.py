@@ -56,7 +56,8 @@ SCHEMA = {
     "interface": {"kind": (str, None, None, ("frictionless", "frictional", "bonded")),
                   "friction": (float, 0.0, 10.0, "")},
     "loading": {"type": (str, None, None, ("pressure", "velocity")), "value": (float, -1e10, 1e10, "Pa or m/s"),
-                "ramp_steps": (int, 0, 10**9, "steps"), "ramp_time": (float, 0.0, 1e6, "s")},
+                "ramp_steps": (int, 0, 10**9, "steps"), "ramp_time": (float, 0.0, 1e6, "s"),
+                "confinement": (float, 0.0, 1e10, "Pa")},
     "run": {"mode": (str, None, None, ("static", "relax", "dynamic")), "steps": (int, 1, 10**10, "steps"),
             "tol": (float, 1e-14, 1.0, ""), "local_damping": (float, 0.0, 0.99, ""),
             "viscous_damping": (float, 0.0, 1e9, "1/s"), "safety": (float, 1e-3, 1.0, ""),
@@ -154,5 +155,5 @@ def scene_from_file(path) -> tuple[Scene, dict]:
                   viscous_damping=run.get("viscous_damping", 0.0), safety=run.get("safety", 0.8),
                   contacts=run.get("contacts"), bond_model=bonds.get("model", "brittle"),
                   fracture_correction=bonds.get("fracture_correction", False),
-                  gravity=(0.0, run.get("gravity_y", 0.0)))
+                  gravity=(0.0, run.get("gravity_y", 0.0)), confinement=load.get("confinement", 0.0))
     return scene, run
