@@ -57,8 +57,9 @@ def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping,
         if dynamic:
             pledger[P_STRAIN] = fe_internal(indptr, indices, data, pq, pq0, pf)
             kr.integrate(pq, pv, pf, pfr, pm, PBC[0], bk, bp, PBC[3], PBC[4], PBC[5], PBC[6], PBC[7],
-                         0.0, 0.0, ramp, dt, local_damping, viscous_damping, pledger, pdiag)
-        kr.update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag)
+                         0.0, 0.0, ramp, dt, local_damping, viscous_damping, pledger, pdiag, s == nsteps - 1)
+        kr.update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag,
+                       s == nsteps - 1)
         status = kr.step_status(ledger[kr.KINETIC] + pledger[kr.KINETIC], ledger[kr.W_EXT] + pledger[kr.W_EXT],
                                 base, diag, drift_limit, dt, dx_limit, q, q_ref)
         if status != kr.OK:

@@ -216,8 +216,22 @@ def abs_max(x, count):
 
 
 @njit(**FAST_UPDATE)
+def _free_unbalanced(f, m, free_minv, gx, gy):
+    """Sum of |F + m g| over the free translational DOFs, and their count."""
+    unb = 0.0
+    nfree = 0.0
+    for k in range(2):
+        g = gx if k == 0 else gy
+        for p in range(f.shape[1]):
+            on = 1.0 if free_minv[k, p] != 0.0 else 0.0
+            unb += abs(f[k, p] + m[k, p] * g) * on
+            nfree += on
+    return unb, nfree
+
+
+@njit(**FAST_UPDATE)
 def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
-              gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag):
+              gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag, measure=True):
     """Central-difference (leapfrog) update of every DOF.
 
     Free DOF (free_minv = 1/m; 0 on boundary DOFs): v+ = v- + dt (F + m g + F_d)/m with
@@ -233,7 +247,8 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
     where F_d jumps: local damping at every reversal). diag[MAX_DRIFT] grows
     by sqrt(2) max|v_x|, |v_y| dt (a bound on any disc's displacement since the last
     contact search). The pass over all DOFs is branch-free (masked by free_minv != 0) so
-    that it vectorises.
+    that it vectorises. The unbalanced force (diag SUM_UNBALANCED, N_FREE), read only
+    between calls, is summed only when `measure` (the last step of a call).
     """
     n = q.shape[1]
     ke = 0.0
@@ -244,7 +259,6 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
     damped = local_damping != 0.0 or viscous_damping != 0.0  # hoisted: undamped runs skip it
     for k in range(3):
         g = gx if k == 0 else (gy if k == 1 else 0.0)
-        translation = 1.0 if k < 2 else 0.0
         for p in range(n):
             vm = v[k, p]
             mass = m[k, p]
@@ -256,8 +270,6 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
             ke += 0.5 * mass * vm * vp * on
             dd -= fd * 0.5 * dt * (vm + vp) * on
             w += mass * g * dx
-            unb += abs(fk) * on * translation
-            nfree += on * translation
             v[k, p] = vp
             q[k, p] += dx
     for e in range(bk.shape[0]):
@@ -288,8 +300,10 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
     ledger[KINETIC] = ke
     ledger[W_EXT] += w
     ledger[D_DAMP] += dd
-    diag[SUM_UNBALANCED] = unb
-    diag[N_FREE] = nfree
+    if measure:
+        free_unb, free_n = _free_unbalanced(f, m, free_minv, gx, gy)
+        diag[SUM_UNBALANCED] = free_unb + unb
+        diag[N_FREE] = free_n + nfree
     diag[MAX_DRIFT] += SQRT2 * vmax * dt
     diag[MAX_SPEED] = vmax
 
@@ -320,11 +334,13 @@ def pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag, measure=True):
 
 
 @njit(**FAST)
-def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag):
+def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag,
+                measure=True):
     """Settle this step's breaks (dem.fracture.correct_breaks: with the correction on, or
     a softening bond's separation) and drain the bank (correction on), then integrate the
     DOFs (BC = (free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev), see
-    boundary_dofs) and clear the released forces of the bonds broken in this step."""
+    boundary_dofs; the unbalanced force only when `measure`) and clear the released forces
+    of the bonds broken in this step."""
     q, v, f, fr, m = P
     free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
     release_consistency(k0, EV[0], EV[1], EV[2], v, fixed, dt, B[0], B[1], ledger)
@@ -335,7 +351,7 @@ def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, 
     if on:
         drain_bank(v, f, fext, ramp, m, fixed, gx, gy, dt, B[0], B[1], B[8], adj_ptr, adj_bond, owed, drain, ledger)
     integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
-              gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag)
+              gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag, measure)
     bi = B[0]
     bj = B[1]
     ev_int = EV[0]
@@ -390,7 +406,7 @@ def advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous
         step = step0 + s
         k0 = pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag, s == nsteps - 1)
         update_step(k0, ramp_factor(step, ramp_steps), dt, P, BC, gx, gy, local_damping,
-                    viscous_damping, B, FR, EV, ledger, diag)
+                    viscous_damping, B, FR, EV, ledger, diag, s == nsteps - 1)
         status = step_status(ledger[KINETIC], ledger[W_EXT], base, diag, drift_limit, dt, dx_limit, P[0], q_ref)
         if status != OK:
             return s + 1, status
