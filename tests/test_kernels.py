@@ -41,6 +41,23 @@ def test_energies_do_not_depend_on_how_a_run_is_cut_into_calls():
     assert abs(whole.energy()["residual_fraction"]) < 1e-2
 
 
+def test_unbalanced_force_is_that_of_the_last_step_of_a_call():
+    """diag SUM_UNBALANCED / N_FREE, summed on the last step of a call only: sum |F + ramp
+    F_ext + m g| over the free and the loaded translational DOFs of the forces of that step."""
+    sim = pulled()
+    sim.gravity = np.array([0.0, -9.81])
+    loaded = np.flatnonzero(~sim.fixed[1])[:5]
+    sim.set_load(loaded, fx=1e-3, fy=-2e-3)
+    sim.ramp_steps = 400
+    for steps in (7, 250):
+        sim.run(steps)
+        ramp = kr.ramp_factor(sim.step_count - 1, sim.ramp_steps)
+        free = ~sim.fixed[:2]
+        total = np.abs(sim.f[:2] + ramp * sim.fext[:2] + sim.m[:2] * sim.gravity[:, None])
+        assert sim.diag[kr.N_FREE] == free.sum()
+        assert sim.diag[kr.SUM_UNBALANCED] == pytest.approx(total[free].sum(), rel=1e-12)
+
+
 def test_stale_contact_list_only_when_a_disc_really_drifted():
     q_ref = np.zeros((3, 4))
     q = q_ref.copy()
