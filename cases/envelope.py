@@ -17,8 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from brittle import checks
-from brittle.atomic import save_figure, write_json, write_text
+from brittle.atomic import write_json, write_text
 from calibration.gf import run_all
+from cases.figures import finish
 from cases.ucs import STRAIN_RATE, UCS_MATERIAL, UCS_PARTICLES, run_ucs
 
 COLUMNS = ("seed", "confinement", "peak_stress", "strain_at_peak", "report_strain", "fracture_degree",
@@ -152,11 +153,7 @@ def plot(path, res: dict):
     b.axhline(90.0, color="0.6", ls=":", label="axial splitting: 90°")
     b.set_xlabel("σ3, confinement (MPa)")
     b.set_ylabel("band to the horizontal (deg)")
-    for ax in (a, b):
-        ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return save_figure(fig, path, dpi=150)
+    return finish(fig, (a, b), path)
 
 
 def add_parser(sub):

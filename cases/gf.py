@@ -31,9 +31,10 @@ from pathlib import Path
 import numpy as np
 
 from brittle import checks
-from brittle.atomic import save_figure, write_json
+from brittle.atomic import write_json
 from calibration.gf import (Curve, Loading, back_analysis, check_curve,
                             geometric_trials, read_curve, trial_work)
+from cases.figures import finish
 from cases.size_objectivity import MATERIAL, Specimen, notched_tension, to_separation
 from coupling.output import write_csv
 
@@ -142,11 +143,7 @@ def plot(path, res, curve: Curve):
         b.plot(r["curve"]["displacement"] * 1e6, r["curve"]["force"] * 1e-3, lw=0.8, label=f"G_f = {r['gf']:.3g}")
     b.set_xlabel("displacement (µm)")
     b.set_ylabel("force (kN/m)")
-    for ax in (a, b):
-        ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return save_figure(fig, path, dpi=150)
+    return finish(fig, (a, b), path)
 
 
 def run(args) -> dict:
