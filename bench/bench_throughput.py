@@ -73,17 +73,17 @@ def _loop_contacts(n, dt, P, C, mu, ledger, diag):
 
 @njit(cache=True)
 def _loop_update(n, k0, dt, P, BC, B, FR, EV, ledger, diag):
-    for _ in range(n):
-        kr.update_step(k0, 1.0, dt, P, BC, 0.0, 0.0, 0.0, 0.0, B, FR, EV, ledger, diag)
+    for s in range(n):
+        kr.update_step(k0, 1.0, dt, P, BC, 0.0, 0.0, 0.0, 0.0, B, FR, EV, ledger, diag, s == n - 1)
 
 
 @njit(cache=True)
 def _loop_integrate(n, dt, P, BC, ledger, diag):
     q, v, f, fr, m = P
     free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
-    for _ in range(n):
+    for s in range(n):
         kr.integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
-                     0.0, 0.0, 1.0, dt, 0.0, 0.0, ledger, diag)
+                     0.0, 0.0, 1.0, dt, 0.0, 0.0, ledger, diag, s == n - 1)
 
 
 @njit(cache=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"}, error_model="numpy")

@@ -40,9 +40,9 @@ def mohr_coulomb_fit(sigma3, sigma1) -> dict:
         raise checks.InputError(f"sigma3={s3.tolist()}: at least two different confinements are required")
     A = np.column_stack([s3, np.ones_like(s3)])
     (N, sc), *_ = np.linalg.lstsq(A, s1, rcond=None)
-    if not (N > 0.0 and sc > 0.0):
-        raise checks.InputError(f"the fit sigma_1 = {sc:.4g} Pa + {N:.4g} sigma_3 is not a Mohr-Coulomb envelope "
-                                "(N > 0 and sigma_c > 0 are required)")
+    if not (N >= 1.0 and sc > 0.0):
+        raise checks.InputError(f"the fit sigma_1 = {sc:.4g} Pa + {N:.4g} sigma_3 is not a Mohr-Coulomb envelope: "
+                                "N >= 1 (a friction angle >= 0) and sigma_c > 0 are required")
     phi = math.degrees(math.asin((N - 1.0) / (N + 1.0)))
     res = {"N": float(N), "sigma_c": float(sc), "friction_angle_deg": phi, "cohesion": float(sc / (2 * math.sqrt(N))),
            "band_angle_deg": 45.0 + 0.5 * phi, "N_se": None, "sigma_c_se": None, "points": int(s3.size)}
@@ -81,11 +81,14 @@ def envelope(seeds, confinements, *, workers=1, out=None, strain_rate=STRAIN_RAT
                    desc="biaxial runs")
     for r in rows:
         r["band_to_horizontal_deg"] = to_horizontal(r["band_angle_deg"])
+    if out:  # the runs first: a fit that is refused loses none of them
+        write_json(Path(out) / "envelope_runs.json", rows)
     fit = mohr_coulomb_fit([r["confinement"] for r in rows], [r["peak_stress"] for r in rows])
     bond = 45.0 + 0.5 * kw.get("material", UCS_MATERIAL).friction_angle
     per_conf = []
     for c in conf:
-        bands = [r["band_to_horizontal_deg"] for r in rows if r["confinement"] == c and r["report_strain"] is not None]
+        bands = [r["band_to_horizontal_deg"] for r in rows
+                 if r["confinement"] == c and r["report_strain"] is not None and r["band_angle_deg"] is not None]
         peaks = [r["peak_stress"] for r in rows if r["confinement"] == c]
         per_conf.append({"confinement": c, "peak_stress_mean": float(np.mean(peaks)), "runs_with_p1": len(bands),
                          "band_to_horizontal_mean": float(np.mean(bands)) if bands else None,

@@ -106,7 +106,7 @@ class Scene:
     fracture_correction: bool = False    # the paper's kinetic-energy correction to G_f
     gravity: tuple = (0.0, 0.0)          # m/s^2
     confinement: float = 0.0             # lateral pressure [Pa] on the side discs (a biaxial test),
-                                         # ramped with the load
+                                         # ramped with the load, together with the axial one
 
     def __post_init__(self):
         checks.choice("stiffness", self.stiffness, STIFFNESS_RULES)
@@ -190,13 +190,22 @@ class CoupledRun:
         """The load ramp in steps: load.ramp_steps, or int(load.ramp_time / dt)."""
         return int(load.ramp_steps) or int(load.ramp_time / self.dt)
 
+    def _held(self):
+        """Discs with two bonds or more: a support or load on a rattler or a dangling disc
+        drives a mechanism."""
+        b = self.dem.bonds
+        return np.bincount(np.concatenate([b.i, b.j]), minlength=self.packing.n) >= 2
+
+    def _face_load(self, discs, total):
+        """A face load `total` [N] shared among `discs` by their diameters."""
+        r = self.packing.r[discs]
+        return total * r / r.sum()
+
     def _particle_supports(self, gap):
         """No platens: normal constraint on the bottom particles (one pinned in x) and the
-        load on the top particles (paper section 5). Discs with fewer than two bonds
-        (rattlers, dangling discs) are left out: a load on them drives a mechanism."""
+        load on the top particles (paper section 5), bonded discs (_held) only."""
         p, sim = self.packing, self.dem
-        b = sim.bonds
-        held = np.bincount(np.concatenate([b.i, b.j]), minlength=p.n) >= 2
+        held = self._held()
         _, lo, _, hi = p.extent
         bottom = np.flatnonzero((p.y - p.r <= lo + gap) & held)
         top = np.flatnonzero((p.y + p.r >= hi - gap) & held)
@@ -209,25 +218,24 @@ class CoupledRun:
         if kind == "velocity":
             sim.fix(top, dofs=("y",), velocity=value)
         else:
-            share = 2 * p.r[top] / (2 * p.r[top]).sum()
-            sim.fext[1, top] = -value * p.width * self.scene.material.thickness * share
+            sim.fext[1, top] = self._face_load(top, -value * p.width * self.scene.material.thickness)
         self.bottom_particles, self.top_particles = bottom, top
 
     def _confine(self, pressure, gap):
         """Confining pressure on the left and right faces: the bonded discs (two bonds or
         more) within `gap` of a face each carry an inward force p H t d_k / sum(d) of their
         face (d: diameters), so each face carries p H t (H: specimen height), ramped with the
-        load like a top pressure. Returns the (left, right) discs."""
+        load like a top pressure (a Servo load has no ramp: it acts from the first step).
+        Returns the (left, right) discs."""
         p, sim = self.packing, self.dem
-        held = np.bincount(np.concatenate([sim.bonds.i, sim.bonds.j]), minlength=p.n) >= 2
+        held = self._held()
         x0, y0, x1, y1 = p.extent
         faces = (np.flatnonzero((p.x - p.r <= x0 + gap) & held), np.flatnonzero((p.x + p.r >= x1 - gap) & held))
         for side, sign in zip(faces, (1.0, -1.0)):
             if side.size == 0:
                 raise checks.InputError(f"confinement={pressure:g} Pa: no bonded particle touches a side face "
                                         f"within gap={gap:g} m")
-            share = 2 * p.r[side] / (2 * p.r[side]).sum()
-            sim.fext[0, side] += sign * pressure * (y1 - y0) * self.scene.material.thickness * share
+            sim.fext[0, side] += self._face_load(side, sign * pressure * (y1 - y0) * self.scene.material.thickness)
         return faces
 
     def _platens(self, spec: PlatenSpec, gap):

@@ -288,7 +288,7 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
             fb = fk - f[k, p]  # ramp fext + m g
             w += 0.5 * (fb_prev[k, p] + fb) * dx_prev[k, p]
             dd -= fd * 0.5 * dt * (vm + vp)
-            if k < 2:
+            if measure and k < 2:
                 unb += abs(fk)
                 nfree += 1
         fb_prev[k, p] = fb

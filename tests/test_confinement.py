@@ -8,6 +8,7 @@ import pytest
 
 from brittle.checks import InputError
 from coupling.scene import Pressure, Scene
+from dem import kernels as kr
 from dem import static
 from dem.material import Material
 from dem.measure import affine_strain, hex_interior_window, virial_stress
@@ -31,7 +32,12 @@ def test_side_faces_carry_the_pressure_over_the_height():
     assert fx[left] / p.r[left] == pytest.approx(np.full(left.size, fx[left][0] / p.r[left][0]), rel=1e-12)
     others = np.setdiff1d(np.arange(p.n), np.concatenate([left, right]))
     assert np.all(fx[others] == 0.0)
-    assert left.size > 10 and np.all(p.x[left] - p.r[left] <= x0 + p.default_gap)
+    b = run.dem.bonds
+    bonded = np.bincount(np.concatenate([b.i, b.j]), minlength=p.n) >= 2
+    touching = (p.x - p.r <= x0 + p.default_gap, p.x + p.r >= x1 - p.default_gap)
+    for side, face in zip((left, right), touching):
+        assert np.array_equal(side, np.flatnonzero(face & bonded))  # no rattler carries a share
+    assert left.size > 10 and right.size > 10
     assert Scene(p, mat, platens=None).build().side_particles is None  # default: no confinement
     with pytest.raises(InputError, match="confinement=-1"):
         Scene(p, mat, platens=None, confinement=-1.0)
@@ -78,6 +84,28 @@ def test_biaxial_pressure_on_the_hex_lattice():
     assert abs(s0[0, 0]) < 0.02 * abs(s0[1, 1])
 
 
+def test_confined_steel_platen_run_measures_its_last_step_and_closes_the_ledger():
+    """With FE steel platens (the coupled loop) and a confinement: after a call, the
+    particles' and the platens' unbalanced force are those of the call's last step (free
+    and loaded DOFs, ramped loads), and the energy ledger closes."""
+    from cases.ucs import UCS_MATERIAL, build, ucs_pack
+
+    run = build(ucs_pack(300), UCS_MATERIAL, platens="steel", strain_rate=0.4, confinement=1e6)
+    sim, pl = run.dem, run.pl
+    assert pl.dynamic
+    for steps in (5, 400):
+        run.run(steps)
+        ramp = kr.ramp_factor(sim.step_count - 1, run.ramp_steps)
+        free = ~sim.fixed[:2]
+        expect = np.abs(sim.f[:2] + ramp * sim.fext[:2])[free].sum()
+        assert sim.diag[kr.SUM_UNBALANCED] == pytest.approx(expect, rel=1e-12) and sim.diag[kr.N_FREE] == free.sum()
+        pfree = ~pl.fixed[:2]
+        pexpect = np.abs(pl.f[:2] + ramp * pl.fext0[:2])[pfree].sum()
+        assert pl.diag[kr.SUM_UNBALANCED] == pytest.approx(pexpect, rel=1e-12) and pl.diag[kr.N_FREE] == pfree.sum()
+    e = run.energy()
+    assert e["boundary_work"] > 0 and abs(e["residual"]) < 1e-3 * e["boundary_work"]
+
+
 def test_confinement_from_a_scene_file(tmp_path):
     from coupling.scene_file import scene_from_file
 
@@ -116,6 +144,28 @@ def test_mohr_coulomb_fit_recovers_an_exact_envelope(phi, c):
         mohr_coulomb_fit([1e6, 1e6], [5e6, 6e6])
     with pytest.raises(InputError, match="not a Mohr-Coulomb envelope"):
         mohr_coulomb_fit(s3, s1[::-1])
+    with pytest.raises(InputError, match="N >= 1"):  # 0 < N < 1: a negative friction angle
+        mohr_coulomb_fit([0.0, 1e6], [5e6, 5.5e6])
+
+
+def test_mohr_coulomb_fit_standard_errors_of_scattered_peaks():
+    """On scattered peaks: the least-squares line and its standard errors,
+    se(N)^2 = s^2 / sum (x - mean x)^2, se(sigma_c)^2 = s^2 (1/n + mean(x)^2 / sum (x - mean x)^2),
+    s^2 = residual sum of squares / (n - 2)."""
+    from cases.envelope import mohr_coulomb_fit
+
+    x = np.array([0.0, 0.0, 1e6, 1e6, 2e6, 4e6, 4e6])
+    y = 6e6 + 3.0 * x + np.array([1.0, -2.0, 0.5, 1.5, -1.0, 2.0, -2.0]) * 1e5
+    f = mohr_coulomb_fit(x, y)
+    sxx = ((x - x.mean()) ** 2).sum()
+    N = ((x - x.mean()) * (y - y.mean())).sum() / sxx
+    sc = y.mean() - N * x.mean()
+    s2 = ((y - sc - N * x) ** 2).sum() / (x.size - 2)
+    assert f["N"] == pytest.approx(N, rel=1e-12) and f["sigma_c"] == pytest.approx(sc, rel=1e-12)
+    assert f["N_se"] == pytest.approx(math.sqrt(s2 / sxx), rel=1e-9)
+    assert f["sigma_c_se"] == pytest.approx(math.sqrt(s2 * (1 / x.size + x.mean() ** 2 / sxx)), rel=1e-9)
+    assert mohr_coulomb_fit(x[:2].tolist() + [2e6], y[:2].tolist() + [1.2e7])["N_se"] is not None
+    assert mohr_coulomb_fit([0.0, 2e6], [6e6, 1.2e7])["N_se"] is None  # two points: no scatter to measure
 
 
 def test_envelope_runs_and_fits_every_packing(tmp_path):
@@ -138,7 +188,9 @@ def test_envelope_runs_and_fits_every_packing(tmp_path):
     assert res["per_seed_fit"][1]["N"] == pytest.approx((rows[3]["peak_stress"] - rows[2]["peak_stress"]) / 2e6,
                                                          rel=1e-9)
     assert all(r["band_to_horizontal_deg"] == min(r["band_angle_deg"], 180 - r["band_angle_deg"]) for r in rows)
+    assert all(r["energy_residual"] < 0.01 for r in rows)
     assert json.loads((tmp_path / "envelope.json").read_text())["seeds"] == [1, 2]
+    assert json.loads((tmp_path / "envelope_runs.json").read_text()) == json.loads(json.dumps(rows))
     assert (tmp_path / "envelope.png").stat().st_size > 0 and (tmp_path / "seed_2_p2" / "ucs.json").exists()
     with pytest.raises(InputError, match="at least two different confinements"):
         envelope([1], [1e6, 1e6], **kw)
