@@ -199,7 +199,7 @@ class CoupledRun:
     def _face_load(self, discs, total):
         """A face load `total` [N] shared among `discs` by their diameters."""
         r = self.packing.r[discs]
-        return total * r / r.sum()
+        return total * (r / r.sum())  # share first: the rounding of the top pressure as before
 
     def _particle_supports(self, gap):
         """No platens: normal constraint on the bottom particles (one pinned in x) and the
