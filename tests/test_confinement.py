@@ -194,3 +194,20 @@ def test_envelope_runs_and_fits_every_packing(tmp_path):
     assert (tmp_path / "envelope.png").stat().st_size > 0 and (tmp_path / "seed_2_p2" / "ucs.json").exists()
     with pytest.raises(InputError, match="at least two different confinements"):
         envelope([1], [1e6, 1e6], **kw)
+
+
+def test_envelope_cli(tmp_path, capsys):
+    """brittle envelope --json: the last line has the fit and one row per run; bad input exits 2."""
+    import json
+
+    from cases import cli
+
+    args = ["envelope", "--particles", "300", "--strain-rate", "0.4", "--out", str(tmp_path)]
+    assert cli.main(args + ["--confinements", "0", "2e6", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert [r["confinement"] for r in res["rows"]] == [0.0, 2e6] and res["fit"]["points"] == 2
+    assert (tmp_path / "envelope.md").exists()
+    assert cli.main(args + ["--confinements", "1e6"]) == 2
+    assert "at least two different confinements" in capsys.readouterr().err
+    assert cli.main(args + ["--confinements", "0", "-1000000"]) == 2
+    assert "confinement=-1000000.0" in capsys.readouterr().err
