@@ -22,6 +22,7 @@ from brittle.atomic import save_figure, write_json, write_text
 from cases.ucs import run_ucs
 from coupling.platens import PlatenSpec
 from coupling.scene import Pressure, calibration_scene
+from dem import indices
 from dem.packing import random_packing
 
 UCS_BASE = {"particles": 3000, "strain_rate": 0.05, "safety": 0.5, "skin_factor": 0.1, "records": 960}
@@ -66,10 +67,7 @@ def _rel(a, b):
 
 
 def _angle(a, b):
-    if a is None or b is None:
-        return None
-    d = abs(a - b) % 180.0
-    return min(d, 180.0 - d)
+    return None if a is None or b is None else indices.axis_distance(a, b)
 
 
 def trade(out) -> dict:

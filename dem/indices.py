@@ -392,6 +392,12 @@ def band_angle(x, y, area, width, *, step_deg=0.5) -> float:
     return float(np.degrees(best_t))
 
 
+def axis_distance(a, b) -> float:
+    """Angle [deg] between two orientations a and b (lines, so modulo 180°), in [0, 90]."""
+    d = abs(a - b) % 180.0
+    return float(min(d, 180.0 - d))
+
+
 def bond_normals(i, j, px, py):
     """Unit normals n = (p_j − p_i)/|p_j − p_i| of bonds (i, j) from particle positions."""
     pxa = _array("px", px)

@@ -395,3 +395,11 @@ def test_an_infinite_step_is_refused_not_wrapped_to_an_integer():
         indices.fracture_degree_series(1.0, [1, np.inf], [0.1, 0.1], [1, 1])
     with pytest.raises(InputError, match=r"mode has length 1, allowed: the length of step \(2\)"):
         indices.fracture_degree_series(1.0, [1, 2], [0.1, 0.1], [1])
+
+
+@pytest.mark.parametrize("a, b, d", [(10.0, 170.0, 20.0), (0.0, 90.0, 90.0), (64.0, 64.0, 0.0), (179.5, 0.5, 1.0),
+                                     (108.5, 0.0, 71.5), (30.0, 210.0, 0.0)])
+def test_axis_distance_is_the_angle_between_two_lines(a, b, d):
+    from dem.indices import axis_distance
+
+    assert axis_distance(a, b) == pytest.approx(d, abs=1e-12) and axis_distance(b, a) == pytest.approx(d, abs=1e-12)
