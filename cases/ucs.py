@@ -343,6 +343,16 @@ def summarize(run, rows, p1, peak, pack, factors, box, strict=None) -> dict:
     return res
 
 
+def to_horizontal(angle):
+    """Angle of a band to the minor stress (x), min(theta, 180 - theta) in [0, 90]; None stays None."""
+    return None if angle is None else indices.axis_distance(angle, 0.0)
+
+
+def has_band(r) -> bool:
+    """The run reached its report point P1 and its band there is defined."""
+    return r["report_strain"] is not None and r["band_angle_deg"] is not None
+
+
 def _to_mohr_coulomb(angle, theta):
     """Distance [deg] of an angle to x in [0, 180) from theta or its mirror 180 - theta (None stays None)."""
     return None if angle is None else float(min(abs(angle - theta), abs(angle - 180.0 + theta)))
@@ -399,7 +409,7 @@ def _ucs_case(case: dict) -> dict:
     replica = case.pop("replica")
     r = run_ucs(progress=False, **case)
     return {"replica": replica, "safety": case["safety"], "stiffness": r["stiffness"],
-            **{k: r[k] for k in SEED_COLUMNS[3:] + ("seed", "strain_rate", "wall_time")}}
+            **{k: r[k] for k in SEED_COLUMNS[3:] + ("seed", "strain_rate", "mohr_coulomb_angle_deg", "wall_time")}}
 
 
 def _within(rows, key: str, limit: float) -> int:
@@ -411,6 +421,30 @@ def _mean_se(x) -> tuple[float, float | None]:
     """Mean and its standard error s/sqrt(n) (None for one value)."""
     x = np.asarray(x, float)
     return float(x.mean()), (float(x.std(ddof=1) / math.sqrt(x.size)) if x.size > 1 else None)
+
+
+def over_packings(rows_by_seed, key: str, theta: float) -> dict:
+    """An angle at P1 (rows[key], to x) as a property of the model rather than of one run:
+    per packing the mean over its replicas of the angle to the horizontal (None where no
+    replica reached P1 with one); over the packings that have one the mean m of those means,
+    its standard error s/sqrt(n) over packings (replicas of one packing are not independent
+    draws of the model, packings are), and the distance |m - theta| to the Mohr-Coulomb angle."""
+    means = []
+    for rows in rows_by_seed:
+        a = [to_horizontal(r[key]) for r in rows if r["report_strain"] is not None and r[key] is not None]
+        means.append(float(np.mean(a)) if a else None)
+    have = [m for m in means if m is not None]
+    m, se = _mean_se(have) if have else (None, None)
+    return {"per_seed": means, "packings": len(have), "mean": m, "se": se,
+            "to_mohr_coulomb_deg": None if m is None else abs(m - theta)}
+
+
+def _over_packings_line(name: str, o: dict) -> str:
+    if o["mean"] is None:
+        return f"{name} over packings: no packing reached P1 with one."
+    se = f" ± {o['se']:.1f}° (s.e.)" if o["se"] is not None else ""
+    return (f"{name} to the horizontal over {o['packings']} packings: {o['mean']:.1f}°{se}, "
+            f"{o['to_mohr_coulomb_deg']:.1f}° from Mohr-Coulomb.")
 
 
 def ensemble_table(res: dict) -> str:
@@ -431,6 +465,8 @@ def ensemble_table(res: dict) -> str:
             c, e = rc["peak_change"][k], rc["peak_change_se"][k]
             extra = f" {100 * c:+.2f} % | " + (f"{100 * e:.2f} % |" if e is not None else "- |")
         lines.append(f"| {p['seed']} | {p['peak_stress_mean']:.6g} | {se_p} |" + extra)
+    lines += ["", _over_packings_line("Band", res["band_over_packings"]),
+              _over_packings_line("Direction", res["direction_over_packings"])]
     return "\n".join(lines) + "\n"
 
 
@@ -474,6 +510,10 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
            "direction_within_10_deg": _within(at_p1, "direction_to_mohr_coulomb_deg", 10.0),
            "fracture_degree_mean": float(np.mean([r["fracture_degree"] for r in at_p1])) if at_p1 else None,
            "wall_time": float(sum(r["wall_time"] for r in runs))}
+    theta = rows[0]["mohr_coulomb_angle_deg"]
+    for name, key in (("band", "band_angle_deg"), ("direction", "crack_angle_deg")):
+        res[f"{name}_over_packings"] = over_packings(
+            [rows[i * replicas:(i + 1) * replicas] for i in range(len(seeds))], key, theta)
     if check_rate:
         half = np.array([r["peak_stress"] for r in runs[n:]])
         half_by_seed = half.reshape(len(seeds), replicas)
@@ -548,6 +588,8 @@ def run(args) -> dict:
             for k in ("seeds", "peak_stress_mean", "peak_stress_sd", "band_within_10_deg", "direction_within_10_deg",
                       "fracture_degree_mean"):
                 print(f"{k:30s} {res[k]}")
+            print(_over_packings_line("Band", res["band_over_packings"]))
+            print(_over_packings_line("Direction", res["direction_over_packings"]))
             if args.check_rate:
                 print(f"{'peak change per seed':30s} {res['rate_check']['peak_change']}")
                 print(f"{'its standard error':30s} {res['rate_check']['peak_change_se']}")

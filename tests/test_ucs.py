@@ -97,7 +97,7 @@ def test_ensemble_statistics_and_rate_check_over_seeds(tmp_path):
     import numpy as np
 
     from brittle.checks import InputError
-    from cases.ucs import ensemble
+    from cases.ucs import ensemble, over_packings
 
     kw = dict(particles=300, strain_rate=0.4, records=200)
     e = ensemble([1, 2], check_rate=True, out=tmp_path, **kw)
@@ -116,8 +116,12 @@ def test_ensemble_statistics_and_rate_check_over_seeds(tmp_path):
                        ("direction_to_mohr_coulomb_deg", "direction_within_10_deg")):
         assert e[count] == sum(r[key] is not None and r[key] <= 10.0 for r in e["rows"] if r["report_strain"])
     assert e["rows"][1]["crack_angle_deg"] == single["crack_angle_deg"]
+    for name, key in (("band", "band_angle_deg"), ("direction", "crack_angle_deg")):
+        assert e[f"{name}_over_packings"] == over_packings([[r] for r in e["rows"]], key, 60.0)
     assert json.loads((tmp_path / "ensemble.json").read_text())["seeds"] == [1, 2]
-    assert (tmp_path / "seed_1" / "ucs.json").exists() and (tmp_path / "ensemble.md").read_text().count("\n") == 9
+    md = (tmp_path / "ensemble.md").read_text()
+    assert (tmp_path / "seed_1" / "ucs.json").exists() and md.count("\n") == 12
+    assert "Band to the horizontal over" in md or "no packing reached P1" in md
     # the VTK series has a frame at the report point P1 and at the last record
     import re
 
@@ -127,6 +131,27 @@ def test_ensemble_statistics_and_rate_check_over_seeds(tmp_path):
     assert min(abs(t - p1) for t in times) <= 1e-9 * p1 and times[-1] == pytest.approx(series["time"][-1], rel=1e-9)
     with pytest.raises(InputError, match="distinct"):
         ensemble([1, 1], **kw)
+
+
+def test_an_angle_over_packings_averages_each_packing_then_the_packings():
+    """over_packings: per packing the mean of its replicas' angles to the horizontal
+    (a band at 108.5 deg is 71.5 deg to it), runs without P1 or without the angle left out;
+    over packings the mean of the means, its standard error and its distance to theta."""
+    from cases.ucs import over_packings
+
+    def row(angle, p1=2e-4):
+        return {"band_angle_deg": angle, "report_strain": p1}
+
+    o = over_packings([[row(108.5), row(67.0)], [row(66.5), row(30.0, p1=None), row(None)], [row(None)]],
+                      "band_angle_deg", 60.0)
+    assert o["per_seed"] == [pytest.approx(69.25, abs=1e-12), 66.5, None]
+    assert o["packings"] == 2
+    assert o["mean"] == pytest.approx(67.875, abs=1e-12)
+    assert o["se"] == pytest.approx(2.75 / 2, abs=1e-12)  # s = 2.75/sqrt(2) over two packings, over sqrt(2)
+    assert o["to_mohr_coulomb_deg"] == pytest.approx(7.875, abs=1e-12)
+    one = over_packings([[row(120.0), row(60.0)]], "band_angle_deg", 60.0)
+    assert (one["mean"], one["se"], one["to_mohr_coulomb_deg"]) == (60.0, None, 0.0)  # a band and its mirror
+    assert over_packings([[row(None)]], "band_angle_deg", 60.0)["mean"] is None
 
 
 def test_replicas_sample_one_packing_at_time_steps_a_user_can_type(tmp_path):
