@@ -348,11 +348,6 @@ def to_horizontal(angle):
     return None if angle is None else indices.axis_distance(angle, 0.0)
 
 
-def has_band(r) -> bool:
-    """The run reached its report point P1 and its band there is defined."""
-    return r["report_strain"] is not None and r["band_angle_deg"] is not None
-
-
 def _to_mohr_coulomb(angle, theta):
     """Distance [deg] of an angle to x in [0, 180) from theta or its mirror 180 - theta (None stays None)."""
     return None if angle is None else float(min(abs(angle - theta), abs(angle - 180.0 + theta)))
