@@ -344,13 +344,15 @@ def summarize(run, rows, p1, peak, pack, factors, box, strict=None) -> dict:
 
 
 def to_horizontal(angle):
-    """Angle of a band to the minor stress (x), min(theta, 180 - theta) in [0, 90]; None stays None."""
+    """Angle [deg] of a line at `angle` to x to the minor stress (x): min(a, 180 - a) with
+    a = angle mod 180, in [0, 90]; None stays None."""
     return None if angle is None else indices.axis_distance(angle, 0.0)
 
 
 def _to_mohr_coulomb(angle, theta):
-    """Distance [deg] of an angle to x in [0, 180) from theta or its mirror 180 - theta (None stays None)."""
-    return None if angle is None else float(min(abs(angle - theta), abs(angle - 180.0 + theta)))
+    """Distance [deg] of a line at `angle` to x from the Mohr-Coulomb plane theta (45 <= theta
+    <= 90) or its mirror 180 - theta: |to_horizontal(angle) - theta| (None stays None)."""
+    return None if angle is None else abs(to_horizontal(angle) - theta)
 
 
 def write_outputs(out: Path, run, rows, p1, res, box):
@@ -421,9 +423,10 @@ def _mean_se(x) -> tuple[float, float | None]:
 def over_packings(rows_by_seed, key: str, theta: float) -> dict:
     """An angle at P1 (rows[key], to x) as a property of the model rather than of one run:
     per packing the mean over its replicas of the angle to the horizontal (None where no
-    replica reached P1 with one); over the packings that have one the mean m of those means,
-    its standard error s/sqrt(n) over packings (replicas of one packing are not independent
-    draws of the model, packings are), and the distance |m - theta| to the Mohr-Coulomb angle."""
+    replica reached P1 with that angle), and how many of those means lie within 10 deg of
+    theta; over the packings that have one the mean m of the means, its standard error
+    s/sqrt(n) over packings (replicas of one packing are not independent draws of the model,
+    packings are), and the distance |m - theta| to the Mohr-Coulomb angle."""
     means = []
     for rows in rows_by_seed:
         a = [to_horizontal(r[key]) for r in rows if r["report_strain"] is not None and r[key] is not None]
@@ -431,20 +434,26 @@ def over_packings(rows_by_seed, key: str, theta: float) -> dict:
     have = [m for m in means if m is not None]
     m, se = _mean_se(have) if have else (None, None)
     return {"per_seed": means, "packings": len(have), "mean": m, "se": se,
+            "packings_within_10_deg": int(sum(abs(x - theta) <= 10.0 for x in have)),
             "to_mohr_coulomb_deg": None if m is None else abs(m - theta)}
 
 
 def _over_packings_line(name: str, o: dict) -> str:
+    """One line of ensemble.md for an over_packings result."""
+    missing = len(o["per_seed"]) - o["packings"]
+    without = f" ({missing} without one at P1)" if missing else ""
     if o["mean"] is None:
-        return f"{name} over packings: no packing reached P1 with one."
+        return f"{name}: no packing has one at P1."
     se = f" ± {o['se']:.1f}° (s.e.)" if o["se"] is not None else ""
-    return (f"{name} to the horizontal over {o['packings']} packings: {o['mean']:.1f}°{se}, "
-            f"{o['to_mohr_coulomb_deg']:.1f}° from Mohr-Coulomb.")
+    return (f"{name} to the horizontal over {o['packings']} packings{without}: {o['mean']:.1f}°{se}, "
+            f"{o['to_mohr_coulomb_deg']:.1f}° from Mohr-Coulomb; {o['packings_within_10_deg']} packing means "
+            "within 10°.")
 
 
 def ensemble_table(res: dict) -> str:
     """Markdown of an ensemble: one row per run (with its peak at half the rate where the
-    rate was checked), then per seed the replica-mean peak and its change."""
+    rate was checked), per seed the replica-mean peak and its change, then a line each for
+    the band and the direction over packings."""
     rc = res.get("rate_check")
     head = SEED_COLUMNS + (("peak at half the rate",) if rc else ())
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -472,7 +481,8 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
     calibration.gf.run_all. Returns the rows (one per run) and per seed the mean peak over
     its replicas and its standard error; over all runs: the mean and standard deviation of
     the peak; over the runs that reached P1, how many, those whose band lies within 10 deg of
-    Mohr-Coulomb, the mean D at P1; with
+    Mohr-Coulomb, the mean D at P1; the band and the direction over packings (over_packings);
+    with
     check_rate, per seed the change of the replica-mean peak at half the rate (with its
     standard error, from both rates' scatter) and the change of the mean peak over all runs
     (the quasi-static check of a packing's expected peak and over packings)."""
@@ -507,8 +517,7 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
            "wall_time": float(sum(r["wall_time"] for r in runs))}
     theta = rows[0]["mohr_coulomb_angle_deg"]
     for name, key in (("band", "band_angle_deg"), ("direction", "crack_angle_deg")):
-        res[f"{name}_over_packings"] = over_packings(
-            [rows[i * replicas:(i + 1) * replicas] for i in range(len(seeds))], key, theta)
+        res[f"{name}_over_packings"] = over_packings([[r for r in rows if r["seed"] == s] for s in seeds], key, theta)
     if check_rate:
         half = np.array([r["peak_stress"] for r in runs[n:]])
         half_by_seed = half.reshape(len(seeds), replicas)

@@ -97,7 +97,7 @@ def test_ensemble_statistics_and_rate_check_over_seeds(tmp_path):
     import numpy as np
 
     from brittle.checks import InputError
-    from cases.ucs import ensemble, over_packings
+    from cases.ucs import _over_packings_line, ensemble, over_packings
 
     kw = dict(particles=300, strain_rate=0.4, records=200)
     e = ensemble([1, 2], check_rate=True, out=tmp_path, **kw)
@@ -121,7 +121,8 @@ def test_ensemble_statistics_and_rate_check_over_seeds(tmp_path):
     assert json.loads((tmp_path / "ensemble.json").read_text())["seeds"] == [1, 2]
     md = (tmp_path / "ensemble.md").read_text()
     assert (tmp_path / "seed_1" / "ucs.json").exists() and md.count("\n") == 12
-    assert "Band to the horizontal over" in md or "no packing reached P1" in md
+    assert md.endswith(_over_packings_line("Band", e["band_over_packings"]) + "\n"
+                       + _over_packings_line("Direction", e["direction_over_packings"]) + "\n")
     # the VTK series has a frame at the report point P1 and at the last record
     import re
 
@@ -149,9 +150,41 @@ def test_an_angle_over_packings_averages_each_packing_then_the_packings():
     assert o["mean"] == pytest.approx(67.875, abs=1e-12)
     assert o["se"] == pytest.approx(2.75 / 2, abs=1e-12)  # s = 2.75/sqrt(2) over two packings, over sqrt(2)
     assert o["to_mohr_coulomb_deg"] == pytest.approx(7.875, abs=1e-12)
+    assert o["packings_within_10_deg"] == 2
     one = over_packings([[row(120.0), row(60.0)]], "band_angle_deg", 60.0)
     assert (one["mean"], one["se"], one["to_mohr_coulomb_deg"]) == (60.0, None, 0.0)  # a band and its mirror
     assert over_packings([[row(None)]], "band_angle_deg", 60.0)["mean"] is None
+
+
+def test_the_ensemble_groups_the_replicas_of_each_packing(tmp_path, monkeypatch):
+    """ensemble: the band and direction over packings take each seed's own replicas (runs
+    made up here, so that the answer is known: seed 5 at 108.5 and 113 deg, seed 7 at 66
+    and 75 deg, i.e. 69.25 and 70.5 deg to the horizontal), theta from the runs, and
+    ensemble.md ends with their lines."""
+    import cases.ucs as ucs
+
+    band = {(5, 0): 108.5, (5, 1): 113.0, (7, 0): 66.0, (7, 1): 75.0}
+
+    def fake(func, cases, workers, weights, desc):
+        return [{"seed": c["seed"], "replica": c["replica"], "safety": c["safety"], "stiffness": "energy",
+                 "peak_stress": 6e6 + c["replica"], "strain_at_peak": 2e-4, "report_strain": 2.1e-4,
+                 "fracture_degree": 0.05, "band_angle_deg": band[c["seed"], c["replica"]],
+                 "angle_to_mohr_coulomb_deg": 0.0, "crack_angle_deg": 180.0 - band[c["seed"], c["replica"]],
+                 "direction_to_mohr_coulomb_deg": 0.0, "energy_residual": 0.0, "strain_rate": c["strain_rate"],
+                 "mohr_coulomb_angle_deg": 62.0, "wall_time": 1.0} for c in cases]
+
+    monkeypatch.setattr(ucs, "run_all", fake)
+    e = ucs.ensemble([5, 7], replicas=2, out=tmp_path)
+    for name in ("band", "direction"):  # the direction here is the band's mirror: the same to the horizontal
+        o = e[f"{name}_over_packings"]
+        assert o["per_seed"] == [pytest.approx(69.25, abs=1e-12), pytest.approx(70.5, abs=1e-12)]
+        assert o["mean"] == pytest.approx(69.875, abs=1e-12)
+        assert o["to_mohr_coulomb_deg"] == pytest.approx(7.875, abs=1e-12)  # theta 62 from the runs
+        assert o["packings_within_10_deg"] == 2
+    md = (tmp_path / "ensemble.md").read_text().splitlines()
+    assert md[-2] == ("Band to the horizontal over 2 packings: 69.9° ± 0.6° (s.e.), 7.9° from Mohr-Coulomb; "
+                      "2 packing means within 10°.")
+    assert md[-1].startswith("Direction to the horizontal over 2 packings: 69.9°")
 
 
 def test_replicas_sample_one_packing_at_time_steps_a_user_can_type(tmp_path):
