@@ -6,7 +6,7 @@ sides (Scene.confinement), loaded axially through its peak sigma_1. A least-squa
 sigma_1 = sigma_c + N sigma_3 over all runs gives the assembly's Mohr-Coulomb parameters,
 sin(phi) = (N - 1)/(N + 1) and c = sigma_c/(2 sqrt(N)), and the band angle to the minor
 stress 45 deg + phi/2 of that phi. The band of every run at its report point P1 (to the
-horizontal, min(theta, 180 - theta)) is set beside it and beside the bond's 45 + phi_b/2:
+horizontal, cases.ucs.to_horizontal) is set beside it and beside the bond's 45 + phi_b/2:
 the question is whether the bands follow the assembly's friction or something else.
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ from brittle import checks
 from brittle.atomic import write_json, write_text
 from calibration.gf import run_all
 from cases.figures import finish
-from cases.ucs import STRAIN_RATE, UCS_MATERIAL, UCS_PARTICLES, run_ucs, to_horizontal
+from cases.ucs import STRAIN_RATE, UCS_MATERIAL, UCS_PARTICLES, has_angle_at_p1, run_ucs, to_horizontal
 
 COLUMNS = ("seed", "confinement", "peak_stress", "strain_at_peak", "report_strain", "fracture_degree",
            "band_angle_deg", "crack_angle_deg", "energy_residual", "wall_time")
@@ -53,11 +53,6 @@ def mohr_coulomb_fit(sigma3, sigma1) -> dict:
     return res
 
 
-def _has_band(r) -> bool:
-    """The run reached its report point P1 and its band there is defined."""
-    return r["report_strain"] is not None and r["band_angle_deg"] is not None
-
-
 def _case(case: dict) -> dict:
     """One biaxial run (module level: picklable for the process pool)."""
     r = run_ucs(progress=False, **case)
@@ -87,7 +82,7 @@ def envelope(seeds, confinements, *, workers=1, out=None, strain_rate=STRAIN_RAT
     bond = 45.0 + 0.5 * kw.get("material", UCS_MATERIAL).friction_angle
     per_conf = []
     for c in conf:
-        bands = [r["band_to_horizontal_deg"] for r in rows if r["confinement"] == c and _has_band(r)]
+        bands = [r["band_to_horizontal_deg"] for r in rows if r["confinement"] == c and has_angle_at_p1(r)]
         peaks = [r["peak_stress"] for r in rows if r["confinement"] == c]
         per_conf.append({"confinement": c, "peak_stress_mean": float(np.mean(peaks)), "runs_with_p1": len(bands),
                          "band_to_horizontal_mean": float(np.mean(bands)) if bands else None,
@@ -146,7 +141,7 @@ def plot(path, res: dict):
            label=f"σ1 = {f['sigma_c'] / 1e6:.2f} + {f['N']:.2f} σ3: φ = {f['friction_angle_deg']:.1f}°")
     a.set_xlabel("σ3, confinement (MPa)")
     a.set_ylabel("peak σ1 (MPa)")
-    with_p1 = [r for r in rows if _has_band(r)]
+    with_p1 = [r for r in rows if has_angle_at_p1(r)]
     b.plot([r["confinement"] / 1e6 for r in with_p1], [r["band_to_horizontal_deg"] for r in with_p1], "o",
            label="band at P1")
     b.axhline(f["band_angle_deg"], color="tab:orange", label=f"45 + φ/2, assembly: {f['band_angle_deg']:.1f}°")

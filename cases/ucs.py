@@ -349,6 +349,11 @@ def to_horizontal(angle):
     return None if angle is None else indices.axis_distance(angle, 0.0)
 
 
+def has_angle_at_p1(r, key: str = "band_angle_deg") -> bool:
+    """The run r reached its report point P1 and r[key] (its band, by default) is defined there."""
+    return r["report_strain"] is not None and r[key] is not None
+
+
 def _to_mohr_coulomb(angle, theta):
     """Distance [deg] of a line at `angle` to x from the Mohr-Coulomb plane theta (45 <= theta
     <= 90) or its mirror 180 - theta: |to_horizontal(angle) - theta| (None stays None)."""
@@ -429,7 +434,7 @@ def over_packings(rows_by_seed, key: str, theta: float) -> dict:
     packings are), and the distance |m - theta| to the Mohr-Coulomb angle."""
     means = []
     for rows in rows_by_seed:
-        a = [to_horizontal(r[key]) for r in rows if r["report_strain"] is not None and r[key] is not None]
+        a = [to_horizontal(r[key]) for r in rows if has_angle_at_p1(r, key)]
         means.append(float(np.mean(a)) if a else None)
     have = [m for m in means if m is not None]
     m, se = _mean_se(have) if have else (None, None)
