@@ -18,12 +18,12 @@ import time
 
 import numpy as np
 
-from calibration import fits
-from calibration.conditions import PackingSpec, parse_conditions, sweep_specs
-from calibration.descriptors import describe
-from calibration.energy import ReferenceCache, calibration_setup, load_bearing, reference_key
-from calibration.sweep import executor, run_tasks
-from dem.packing import radius_for_area_fraction
+from brittle.calibration import fits
+from brittle.calibration.conditions import PackingSpec, parse_conditions, sweep_specs
+from brittle.calibration.descriptors import describe
+from brittle.calibration.energy import ReferenceCache, calibration_setup, load_bearing, reference_key
+from brittle.calibration.sweep import executor, run_tasks
+from brittle.dem.packing import radius_for_area_fraction
 
 SWEEPS = (1, 4, 8, 16, 32, 64, 1024)
 
@@ -79,7 +79,7 @@ def sweeps(conditions, workers):
 
 
 def _box(width):
-    from dem.packing import Packing
+    from brittle.dem.packing import Packing
 
     return Packing(np.array([0.5 * width]), np.array([0.05]), np.array([1e-3]), width, 0.1)
 

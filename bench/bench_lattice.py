@@ -6,12 +6,12 @@ and the whole specimen's modulus (the free edges' boundary layer). Prints markdo
 import argparse
 import math
 
-from dem import static
-from dem.bonds import install_bonds
-from dem.material import Material
-from dem.measure import affine_strain, hex_interior_window, isotropic_moduli, virial_stress
-from dem.packing import hex_lattice
-from dem.simulation import Simulation
+from brittle.dem import static
+from brittle.dem.bonds import install_bonds
+from brittle.dem.material import Material
+from brittle.dem.measure import affine_strain, hex_interior_window, isotropic_moduli, virial_stress
+from brittle.dem.packing import hex_lattice
+from brittle.dem.simulation import Simulation
 
 KN = 1e10
 

@@ -14,8 +14,8 @@ import argparse
 import json
 import time
 
-from dem.neighbours import pairs_within
-from dem.packing import METHODS, radius_for_area_fraction, random_packing
+from brittle.dem.neighbours import pairs_within
+from brittle.dem.packing import METHODS, radius_for_area_fraction, random_packing
 
 
 def timed(f, *a, **kw):

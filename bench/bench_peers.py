@@ -48,10 +48,10 @@ from pathlib import Path  # noqa: E402
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cases.ucs import UCS_RMAX, ucs_pack  # noqa: E402
-from dem.bonds import Bonds, install_bonds  # noqa: E402
-from dem.material import Material  # noqa: E402
-from dem.simulation import Simulation  # noqa: E402
+from brittle.cases.ucs import UCS_RMAX, ucs_pack  # noqa: E402
+from brittle.dem.bonds import Bonds, install_bonds  # noqa: E402
+from brittle.dem.material import Material  # noqa: E402
+from brittle.dem.simulation import Simulation  # noqa: E402
 from machine import load, revision, uptime  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -117,7 +117,7 @@ def spatial_order(x, y, r):
     """dem.packing's numbering of its random packings: dem.packing.morton_order on cells of
     2 r_max where the tree has it, else strips of height 2 r_max with x within a strip."""
     try:
-        from dem.packing import morton_order
+        from brittle.dem.packing import morton_order
     except ImportError:
         return np.lexsort((x, np.floor(y / (2.0 * r.max()))))
     return morton_order(x, y, 2.0 * r.max())

@@ -24,7 +24,7 @@ import time
 
 from scipy.optimize import brentq
 
-from fem.reference import DEFAULT_ELEMENTS, INTERFACES, solve_reference
+from brittle.fem.reference import DEFAULT_ELEMENTS, INTERFACES, solve_reference
 
 
 def log(message):
@@ -38,7 +38,7 @@ def timing(repeat: int) -> str:
         walls = []
         for _ in range(repeat):
             with tempfile.TemporaryDirectory() as out:
-                cmd = [sys.executable, "-m", "cases.cli", "reference", "--elements", str(DEFAULT_ELEMENTS),
+                cmd = [sys.executable, "-m", "brittle.cases.cli", "reference", "--elements", str(DEFAULT_ELEMENTS),
                        "--interface", interface, "--out", out, "--json"]
                 start = time.perf_counter()
                 done = subprocess.run(cmd, check=True, capture_output=True, text=True)

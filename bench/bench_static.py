@@ -38,9 +38,9 @@ import sys  # noqa: E402
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
 
-from coupling.platens import PlatenSpec  # noqa: E402
-from coupling.scene import Pressure, calibration_scene  # noqa: E402
-from dem.packing import radius_for_area_fraction, random_packing  # noqa: E402
+from brittle.coupling.platens import PlatenSpec  # noqa: E402
+from brittle.coupling.scene import Pressure, calibration_scene  # noqa: E402
+from brittle.dem.packing import radius_for_area_fraction, random_packing  # noqa: E402
 from machine import load, revision, uptime, clock, since  # noqa: E402
 
 
@@ -54,7 +54,7 @@ def split_solve(pack):
     (scipy.sparse.linalg.splu as dem.static calls it) and CoupledRun.global_stiffness timed
     by wrappers: whatever solve_supported does (a plain factorisation; when that fails as
     singular or leaves a residual, a regularised one and refinement) is seen as it runs."""
-    from dem import static as dstatic
+    from brittle.dem import static as dstatic
     run = scene(pack).build()
     calls, assembly = [], []
     orig_splu, orig_K = dstatic.spla.splu, run.global_stiffness
@@ -102,7 +102,7 @@ def mechanisms(run, s) -> str:
              f"rotation {run.dem.displacement[2, k]:+.3g} rad in DR, {s['u'][2, k]:+.3g} static; typical |u| "
              f"{np.abs(s['u'][:2]).mean():.3g} m); next largest {np.sort(du)[-2]:.3g} m"]
     try:
-        from coupling import interface as itf
+        from brittle.coupling import interface as itf
         pl, it, q = run.pl, run.iface, run.dem.q
         *_, dist = itf.contact_frames(q, it["p"], it["face"], pl.face_start, pl.face_sign, pl.fX0, pl.fowner,
                                       pl.q, pl.q0)
@@ -124,7 +124,7 @@ def orderings(run) -> str:
     import scipy.sparse.linalg as spla
     sim = run.dem
     K, _ = run.global_stiffness()
-    f = np.concatenate([sim._external().T.ravel(), run.pl.fext0[:2].T.ravel()])
+    f = np.concatenate([sim.external_forces().T.ravel(), run.pl.fext0[:2].T.ravel()])
     fixed = np.concatenate([sim.fixed.T.ravel(), run.pl.fixed[:2].T.ravel()])
     diag = K.diagonal()
     free = np.flatnonzero(~(fixed | (diag <= 1e-14 * diag.max())))

@@ -38,9 +38,9 @@ import numba  # noqa: E402
 import numpy as np  # noqa: E402
 from numba import njit  # noqa: E402
 
-from cases.bench import loaded_scene  # noqa: E402
-from cases.ucs import UCS_PARTICLES, ucs_pack  # noqa: E402
-from dem import kernels as kr  # noqa: E402
+from brittle.cases.bench import loaded_scene  # noqa: E402
+from brittle.cases.ucs import UCS_PARTICLES, ucs_pack  # noqa: E402
+from brittle.dem import kernels as kr  # noqa: E402
 from machine import load, revision, uptime  # noqa: E402
 
 
@@ -169,7 +169,7 @@ def profile(sim, steps: int, rounds: int = 5) -> dict:
         return make
 
     def twin():
-        # the whole compiled step (dem.kernels.advance) as Simulation._advance calls it, on a
+        # the whole compiled step (dem.kernels.advance) as Simulation.advance calls it, on a
         # copy of the simulation whose drift limit is off: one kernel call, no rebuilds
         t = copy.deepcopy(sim)
         t.skin = np.inf
@@ -194,7 +194,7 @@ def profile(sim, steps: int, rounds: int = 5) -> dict:
         "update_step": (_loop_update, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, k0, dt, P, BC, B, FR,
                                                                                         EV, L, D))),
         "integrate": (_loop_integrate, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, dt, P, BC, L, D))),
-        "advance": (lambda t: t._advance(steps), twin),
+        "advance": (lambda t: t.advance(steps), twin),
         "rebuild_contacts_once": (lambda t: t.rebuild_contacts(), rebuild),
     }
     best = _interleaved(parts, rounds)

@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from brittle import checks
-from dem.packing import Packing, hex_lattice, radius_for_area_fraction, random_packing, square_lattice
+from brittle.dem.packing import Packing, hex_lattice, radius_for_area_fraction, random_packing, square_lattice
 
 CONDITIONS = (1, 2, 3, 4, 5)
 HELDOUT = "heldout"

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dem import static
+from brittle.dem import static
 
 
 def affine_fields(x, y) -> np.ndarray:

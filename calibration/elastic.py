@@ -16,9 +16,9 @@ import dataclasses
 
 from scipy.optimize import brentq
 
-from calibration.energy import calibration_setup, solve_scene
-from dem.material import Material
-from dem.packing import Packing
+from brittle.calibration.energy import calibration_setup, solve_scene
+from brittle.dem.material import Material
+from brittle.dem.packing import Packing
 
 RATIO_RANGE = (1e-3, 1.0)
 

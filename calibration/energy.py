@@ -30,13 +30,13 @@ from scipy.sparse.csgraph import connected_components
 
 from brittle import checks
 from brittle.atomic import write_json
-from calibration.descriptors import describe, interior
-from coupling.scene import Pressure, Scene, calibration_scene
-from dem.measure import affine_strain
-from dem.neighbours import pairs_within
-from dem.packing import Packing
-from fem.platen import STEEL_E, STEEL_NU, STEEL_THICKNESS
-from fem.reference import DEFAULT_ELEMENTS, SPECIMEN, solve_reference
+from brittle.calibration.descriptors import describe, interior
+from brittle.coupling.scene import Pressure, Scene, calibration_scene
+from brittle.dem.measure import affine_strain
+from brittle.dem.neighbours import pairs_within
+from brittle.dem.packing import Packing
+from brittle.fem.platen import STEEL_E, STEEL_NU, STEEL_THICKNESS
+from brittle.fem.reference import DEFAULT_ELEMENTS, SPECIMEN, solve_reference
 
 FE_INTERFACE = {"frictionless": "frictionless", "bonded": "bonded", "frictional": "bonded"}
 INTERFACES = ("frictionless", "bonded", "frictional", "none")

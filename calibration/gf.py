@@ -29,7 +29,7 @@ import numpy as np
 
 from brittle import checks
 from brittle.checks import InputError
-from calibration.sweep import executor, run_tasks
+from brittle.calibration.sweep import executor, run_tasks
 
 MIN_POINTS = 5
 MAX_DISPLACEMENT = 1.0  # m: a specimen displacement above it is a unit error (mm or um given as m)

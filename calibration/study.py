@@ -23,15 +23,15 @@ import time
 import numpy as np
 
 from brittle import checks
-from calibration import fits
-from calibration.conditions import HELDOUT, PackingSpec, condition_specs
-from calibration.elastic import two_parameter
-from calibration.energy import (INTERFACES, ReferenceCache, calibration_setup, load_bearing, reference_key, solve_fe,
+from brittle.calibration import fits
+from brittle.calibration.conditions import HELDOUT, PackingSpec, condition_specs
+from brittle.calibration.elastic import two_parameter
+from brittle.calibration.energy import (INTERFACES, ReferenceCache, calibration_setup, load_bearing, reference_key, solve_fe,
                                 solve_scene)
-from calibration.sweep import run_tasks
-from coupling.scene import Pressure
-from dem.packing import Packing
-from fem.reference import DEFAULT_ELEMENTS
+from brittle.calibration.sweep import run_tasks
+from brittle.coupling.scene import Pressure
+from brittle.dem.packing import Packing
+from brittle.fem.reference import DEFAULT_ELEMENTS
 
 FE_WEIGHT = 40_000  # an FE reference takes about as long as a packing of this many discs
 TWO_PARAMETER_SPECS = (0, 2)  # condition 3: hexagonal lattice, random uniform seed 1

@@ -12,10 +12,10 @@ from pathlib import Path
 
 from brittle import checks
 from brittle.atomic import write_json
-from cases.ucs import UCS_PARTICLES, UCS_RMAX, ucs_pack
-from dem.bonds import baseline_stiffness, install_bonds
-from dem.material import Material
-from dem.simulation import Simulation
+from brittle.cases.ucs import UCS_PARTICLES, UCS_RMAX, ucs_pack
+from brittle.dem.bonds import baseline_stiffness, install_bonds
+from brittle.dem.material import Material
+from brittle.dem.simulation import Simulation
 
 
 def loaded_scene(pack, material=Material(E=30e9, nu=0.22), contacts=True):
@@ -59,7 +59,7 @@ def add_parser(sub):
 
 def run(args) -> dict:
     if args.trade:
-        from cases.trade import trade
+        from brittle.cases.trade import trade
 
         res = trade(args.out)
         print(Path(res["table"]).read_text())

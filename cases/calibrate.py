@@ -20,11 +20,11 @@ import numpy as np
 
 from brittle import checks
 from brittle.atomic import save_figure, write_json, write_text
-from calibration.conditions import CONDITIONS, parse_conditions, sweep_specs
-from calibration.energy import INTERFACES, ReferenceCache
-from calibration.study import Options, run_study
-from calibration.sweep import executor
-from fem.reference import DEFAULT_ELEMENTS
+from brittle.calibration.conditions import CONDITIONS, parse_conditions, sweep_specs
+from brittle.calibration.energy import INTERFACES, ReferenceCache
+from brittle.calibration.study import Options, run_study
+from brittle.calibration.sweep import executor
+from brittle.fem.reference import DEFAULT_ELEMENTS
 
 COLUMNS = ("key", "condition", "label", "heldout", "arrangement", "n_generated", "n", "removed", "radius", "std",
            "rmin", "rmax", "mix", "seed", "method", "width", "height", "area_fraction", "r_mean", "r_std",

@@ -16,14 +16,14 @@ from brittle.checks import InputError
 
 # subcommand name -> module under cases/ that implements it
 SUBCOMMANDS = {
-    "reference": "cases.reference",
-    "bench": "cases.bench",
-    "calibrate": "cases.calibrate",
-    "ucs": "cases.ucs",
-    "run": "cases.run_scene",
-    "gf": "cases.gf",
-    "study": "cases.study",
-    "envelope": "cases.envelope",
+    "reference": "brittle.cases.reference",
+    "bench": "brittle.cases.bench",
+    "calibrate": "brittle.cases.calibrate",
+    "ucs": "brittle.cases.ucs",
+    "run": "brittle.cases.run_scene",
+    "gf": "brittle.cases.gf",
+    "study": "brittle.cases.study",
+    "envelope": "brittle.cases.envelope",
 }
 
 

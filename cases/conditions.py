@@ -13,8 +13,8 @@ from __future__ import annotations
 import sys
 
 from brittle.checks import InputError
-from calibration.conditions import parse_conditions
-from cases import cli
+from brittle.calibration.conditions import parse_conditions
+from brittle.cases import cli
 
 
 def main(argv=None) -> int:

@@ -18,9 +18,9 @@ import numpy as np
 
 from brittle import checks
 from brittle.atomic import write_json, write_text
-from calibration.gf import run_all
-from cases.figures import finish
-from cases.ucs import STRAIN_RATE, UCS_MATERIAL, UCS_PARTICLES, has_angle_at_p1, run_ucs, to_horizontal
+from brittle.calibration.gf import run_all
+from brittle.cases.figures import finish
+from brittle.cases.ucs import STRAIN_RATE, UCS_MATERIAL, UCS_PARTICLES, has_angle_at_p1, run_ucs, to_horizontal
 
 COLUMNS = ("seed", "confinement", "peak_stress", "strain_at_peak", "report_strain", "fracture_degree",
            "band_angle_deg", "crack_angle_deg", "energy_residual", "wall_time")

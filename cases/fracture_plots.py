@@ -11,8 +11,8 @@ from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
 
 from brittle import atomic, checks
-from dem import indices
-from dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE
+from brittle.dem import indices
+from brittle.dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE
 
 TENSILE_COLOUR, SHEAR_COLOUR = "red", "black"
 

@@ -32,11 +32,11 @@ import numpy as np
 
 from brittle import checks
 from brittle.atomic import write_json
-from calibration.gf import (Curve, Loading, back_analysis, check_curve,
+from brittle.calibration.gf import (Curve, Loading, back_analysis, check_curve,
                             geometric_trials, read_curve, trial_work)
-from cases.figures import finish
-from cases.size_objectivity import MATERIAL, Specimen, notched_tension, to_separation
-from coupling.output import write_csv
+from brittle.cases.figures import finish
+from brittle.cases.size_objectivity import MATERIAL, Specimen, notched_tension, to_separation
+from brittle.coupling.output import write_csv
 
 BOND_MODELS = ("softening", "correction")
 SCENE = {"radius": 20e-3, "width": 2.5, "height": 0.25, "notch": 0.2, "velocity": 0.01, "copies": 128}

@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from brittle.atomic import write_json, write_mesh
-from fem.reference import DEFAULT_ELEMENTS, INTERFACES, solve_reference
+from brittle.fem.reference import DEFAULT_ELEMENTS, INTERFACES, solve_reference
 
 
 def add_parser(subparsers):

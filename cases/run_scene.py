@@ -17,8 +17,8 @@ from tqdm import tqdm
 
 from brittle import checks
 from brittle.atomic import write_json
-from coupling.output import VtkSeries, write_csv
-from coupling.scene_file import scene_from_file
+from brittle.coupling.output import VtkSeries, write_csv
+from brittle.coupling.scene_file import scene_from_file
 
 
 def add_parser(sub):

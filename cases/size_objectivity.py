@@ -43,13 +43,13 @@ import numpy as np
 
 from brittle import checks
 from brittle.atomic import save_figure, write_json, write_text
-from calibration.gf import Loading, displacement_run, force_dropped, run_all
-from coupling.output import write_csv
-from dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE, baseline_stiffness, install_bonds
-from dem.layout import BANK, D_FRAC
-from dem.material import Material
-from dem.packing import random_packing
-from dem.simulation import Simulation
+from brittle.calibration.gf import Loading, displacement_run, force_dropped, run_all
+from brittle.coupling.output import write_csv
+from brittle.dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE, baseline_stiffness, install_bonds
+from brittle.dem.layout import BANK, D_FRAC
+from brittle.dem.material import Material
+from brittle.dem.packing import random_packing
+from brittle.dem.simulation import Simulation
 
 MODELS = {"brittle": {"bond_model": "brittle", "fracture_correction": False},
           "correction": {"bond_model": "brittle", "fracture_correction": True},

@@ -56,7 +56,7 @@ def add_parser(sub):
 
 
 def run_part(part: str, args: list, out: Path) -> dict:
-    from cases.cli import build_parser
+    from brittle.cases.cli import build_parser
 
     ns = build_parser().parse_args([part, *args, "--out", str(out / part)])
     t0 = time.perf_counter()

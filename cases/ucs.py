@@ -30,17 +30,17 @@ from tqdm import tqdm
 
 from brittle import checks
 from brittle.atomic import write_json, write_text
-from calibration.elastic import RATIO_RANGE, two_parameter
-from calibration.energy import macro_moduli
-from calibration.gf import run_all
-from coupling.output import VtkSeries, write_csv
-from coupling.platens import PlatenSpec
-from coupling.scene import Pressure, Scene, Velocity
-from dem import indices
-from dem.bonds import BROKEN_SHEAR
-from dem.material import Material
-from dem.packing import random_packing
-from fem.reference import analytic_energy
+from brittle.calibration.elastic import RATIO_RANGE, two_parameter
+from brittle.calibration.energy import macro_moduli
+from brittle.calibration.gf import run_all
+from brittle.coupling.output import VtkSeries, write_csv
+from brittle.coupling.platens import PlatenSpec
+from brittle.coupling.scene import Pressure, Scene, Velocity
+from brittle.dem import indices
+from brittle.dem.bonds import BROKEN_SHEAR
+from brittle.dem.material import Material
+from brittle.dem.packing import random_packing
+from brittle.fem.reference import analytic_energy
 
 UCS_PARTICLES = 13097
 UCS_WIDTH, UCS_HEIGHT = 0.05, 0.10
@@ -361,7 +361,7 @@ def _to_mohr_coulomb(angle, theta):
 
 
 def write_outputs(out: Path, run, rows, p1, res, box):
-    from cases import fracture_plots as fp
+    from brittle.cases import fracture_plots as fp
 
     keys = list(rows[0])
     write_csv(out / "ucs_series.csv", {k: [r[k] for r in rows] for k in keys})
@@ -632,7 +632,7 @@ def analyse(out, widths=(1, 2, 4, 8, 16)) -> dict:
     import csv
     import json
 
-    from dem.bonds import install_bonds
+    from brittle.dem.bonds import install_bonds
 
     out = Path(out)
     with open(out / "ucs.json") as f:

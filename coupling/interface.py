@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from dem.kernels import FAST, slip_loss
+from brittle.dem.kernels import FAST, slip_loss
 
 KINDS = ("frictionless", "frictional", "bonded")
 FRICTIONLESS, FRICTIONAL, BONDED = range(3)

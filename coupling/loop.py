@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from numba import njit
 
-from coupling.interface import interface_forces
-from dem import kernels as kr
-from dem.kernels import FAST
+from brittle.coupling.interface import interface_forces
+from brittle.dem import kernels as kr
+from brittle.dem.kernels import FAST
 
 P_STRAIN = 7  # ledger slot of the platens that holds their strain energy (BANK is unused there)
 

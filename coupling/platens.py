@@ -15,8 +15,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from brittle import checks
-from dem.layout import DIAG_SIZE, LEDGER_SIZE
-from fem.platen import STEEL_E, STEEL_NU, STEEL_RHO, STEEL_THICKNESS, build_platen
+from brittle.dem.layout import DIAG_SIZE, LEDGER_SIZE
+from brittle.fem.platen import STEEL_E, STEEL_NU, STEEL_RHO, STEEL_THICKNESS, build_platen
 
 MODELS = ("fe-dynamic", "fe-static", "rigid")
 SIDES = ("bottom", "top")

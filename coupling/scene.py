@@ -18,15 +18,15 @@ import scipy.sparse.linalg as spla
 
 from brittle import checks
 from brittle.atomic import atomic_path
-from coupling import interface as itf
-from coupling.loop import P_STRAIN, coupled_advance
-from coupling.platens import PlatenSpec, build_platens
-from dem import kernels as kr
-from dem import static
-from dem.bonds import STIFFNESS_RULES, baseline_stiffness, coordination_stiffness, install_bonds
-from dem.material import Material
-from dem.packing import Packing
-from dem.simulation import LEDGER_KEYS, Simulation, boundary_dofs, force_ratio, relax
+from brittle.coupling import interface as itf
+from brittle.coupling.loop import P_STRAIN, coupled_advance
+from brittle.coupling.platens import PlatenSpec, build_platens
+from brittle.dem import kernels as kr
+from brittle.dem import static
+from brittle.dem.bonds import STIFFNESS_RULES, baseline_stiffness, coordination_stiffness, install_bonds
+from brittle.dem.material import Material
+from brittle.dem.packing import Packing
+from brittle.dem.simulation import LEDGER_KEYS, Simulation, boundary_dofs, force_ratio, relax
 
 
 def _check_ramp(load):
@@ -352,7 +352,7 @@ class CoupledRun:
         sim = self.dem
         n3 = 3 * sim.n
         K, _ = self.global_stiffness()
-        f = sim._external().T.ravel()
+        f = sim.external_forces().T.ravel()
         fixed = sim.fixed.T.ravel()
         if self.pl is not None:
             f = np.concatenate([f, self.pl.fext0[:2].T.ravel()])
@@ -397,7 +397,7 @@ class CoupledRun:
         else:
             self.pl.vpres[1, self.pl.top_face_nodes] = v
 
-    def _advance(self, nsteps):
+    def advance(self, nsteps):
         """Advance; a Servo loading re-sets the top velocity every `every` steps."""
         if self.servo is None:
             return self._advance_load(nsteps)
@@ -412,7 +412,7 @@ class CoupledRun:
     def _advance_load(self, nsteps):
         sim, pl = self.dem, self.pl
         if pl is None:
-            sim._advance(nsteps)
+            sim.advance(nsteps)
             return
         chunk = nsteps if pl.dynamic else self.scene.quasi_static_every
         while nsteps > 0:
@@ -543,7 +543,7 @@ class CoupledRun:
         rows, done = [], 0
         while done < steps:
             n = min(chunk, steps - done)
-            self._advance(n)
+            self.advance(n)
             done += n
             if record_every > 0:
                 e = self.energy()
@@ -570,7 +570,7 @@ class CoupledRun:
     def relax(self, tol=1e-5, *, max_steps=2_000_000, check_every=200, local_damping=0.7):
         """Dynamic relaxation (Cundall local damping on particles and platen nodes) until the
         unbalanced-force ratio < tol, after the load ramp. Returns the steps taken."""
-        return relax(self.dem, self._advance, self.unbalanced_force_ratio, tol, max_steps, check_every,
+        return relax(self.dem, self.advance, self.unbalanced_force_ratio, tol, max_steps, check_every,
                      local_damping, min_steps=max(check_every, self.ramp_steps))
 
     # ----- checkpoints --------------------------------------------------------

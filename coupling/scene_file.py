@@ -29,10 +29,10 @@ import tomllib
 from pathlib import Path
 
 from brittle.checks import InputError
-from coupling.platens import PlatenSpec
-from coupling.scene import Pressure, Scene, Velocity
-from dem.material import Material
-from dem.packing import Packing, hex_lattice, random_packing, square_lattice
+from brittle.coupling.platens import PlatenSpec
+from brittle.coupling.scene import Pressure, Scene, Velocity
+from brittle.dem.material import Material
+from brittle.dem.packing import Packing, hex_lattice, random_packing, square_lattice
 
 INF = math.inf
 # section -> key -> (type, low, high, unit or the allowed choices)

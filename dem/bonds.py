@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from brittle import checks
-from dem.material import Material
-from dem.neighbours import pairs_within
+from brittle.dem.material import Material
+from brittle.dem.neighbours import pairs_within
 
 INTACT, BROKEN_TENSILE, BROKEN_SHEAR = 0, 1, 2
 

@@ -26,8 +26,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from dem.bonds import BROKEN_TENSILE
-from dem.layout import BANK, D_FRAC, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED, FAST, SOFTENING
+from brittle.dem.bonds import BROKEN_TENSILE
+from brittle.dem.layout import BANK, D_FRAC, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED, FAST, SOFTENING
 
 GROUP_MAX = 64
 

@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from brittle import checks
-from dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE, INTACT
+from brittle.dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE, INTACT
 
 InputError = checks.InputError
 

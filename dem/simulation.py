@@ -12,12 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from brittle import checks
-from dem import kernels as kr
-from dem import static
-from dem.bonds import Bonds
-from dem.layout import BRITTLE, EV_FLT_SIZE, EV_RELEASED, EV_STORED, EV_X, EV_Y, SOFTENING
-from dem.material import Material
-from dem.neighbours import pairs_within, skip_lists
+from brittle.dem import kernels as kr
+from brittle.dem import static
+from brittle.dem.bonds import Bonds
+from brittle.dem.layout import BRITTLE, EV_FLT_SIZE, EV_RELEASED, EV_STORED, EV_X, EV_Y, SOFTENING
+from brittle.dem.material import Material
+from brittle.dem.neighbours import pairs_within, skip_lists
 
 LEDGER_KEYS = ("boundary_work", "bond_energy", "contact_energy", "kinetic_energy",
                "damping_dissipation", "friction_dissipation", "fracture_dissipation", "bank")
@@ -77,7 +77,7 @@ def relax(sim, advance, ratio, tol, max_steps, check_every, local_damping, min_s
                                 "takes at least (the load ramp, one check)")
     saved, saved_dt = sim.local_damping, sim.dt
     sim.local_damping = local_damping
-    sim._dt = min(saved_dt, 0.95 * sim.damped_dt_crit)
+    sim.dt = min(saved_dt, 0.95 * sim.damped_dt_crit)
     try:
         taken = 0
         while taken < max_steps:
@@ -89,7 +89,8 @@ def relax(sim, advance, ratio, tol, max_steps, check_every, local_damping, min_s
         raise SimulationError(f"relax: unbalanced-force ratio {r:.3g} still above tol={tol:g} after "
                               f"max_steps={max_steps}; raise max_steps or tol")
     finally:
-        sim.local_damping, sim._dt = saved, saved_dt
+        sim.local_damping = saved
+        sim.dt = saved_dt
 
 
 class Simulation:
@@ -261,7 +262,7 @@ class Simulation:
         idx = self._particles(which)
         self.fext[0, idx], self.fext[1, idx], self.fext[2, idx] = fx, fy, moment
 
-    def _external(self):
+    def external_forces(self):
         """Applied loads plus gravity on every DOF (3, N)."""
         fext = self.fext.copy()
         fext[0] += self.m[0] * self.gravity[0]
@@ -307,7 +308,7 @@ class Simulation:
         done = 0
         while done < steps:
             n = min(chunk, steps - done)
-            self._advance(n)
+            self.advance(n)
             done += n
             if record_every > 0:
                 rows.append([self.step_count, self.time, *self.ledger])
@@ -345,7 +346,7 @@ class Simulation:
         """How far a disc may move before the contacts are searched again [m]."""
         return kr.DRIFT_FRACTION * self.skin if self.contacts else np.inf
 
-    def _advance(self, nsteps):
+    def advance(self, nsteps):
         while nsteps > 0:
             P, BC, B, C, FR, EV = self.kernel_args()
             done, status = kr.advance(
@@ -459,7 +460,7 @@ class Simulation:
     def relax(self, tol=1e-5, *, max_steps=1_000_000, check_every=100, local_damping=0.7):
         """Dynamic relaxation: Cundall local damping until the unbalanced-force ratio < tol.
         Returns the number of steps taken; raises SimulationError if max_steps is reached."""
-        return relax(self, self._advance, self.unbalanced_force_ratio, tol, max_steps, check_every,
+        return relax(self, self.advance, self.unbalanced_force_ratio, tol, max_steps, check_every,
                      local_damping, min_steps=check_every)
 
     @property
@@ -484,7 +485,7 @@ class Simulation:
     def solve_static(self):
         """Equilibrium of the intact network under the applied loads with the supports
         (prescribed DOFs held at zero). Returns dict: u (3, N), strain energy, reactions (3, N)."""
-        u, reac = static.solve_supported(self.stiffness(), self._external().T.ravel(), self.fixed.T.ravel())
+        u, reac = static.solve_supported(self.stiffness(), self.external_forces().T.ravel(), self.fixed.T.ravel())
         b = self.bonds
         k = b.intact
         e, _, _ = static.pair_energies(u, self.q[0], self.q[1], b.i[k], b.j[k], b.ratio_i[k], b.kn[k], b.ks[k])

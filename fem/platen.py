@@ -14,8 +14,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from brittle.checks import InputError, choice, positive, positive_int
-from fem.elasticity import PlaneElasticity, edge_pressure_forces
-from fem.mesh import Layer, mesh_layers
+from brittle.fem.elasticity import PlaneElasticity, edge_pressure_forces
+from brittle.fem.mesh import Layer, mesh_layers
 
 STEEL_E, STEEL_NU, STEEL_RHO = 210e9, 0.3, 7850.0
 STEEL_THICKNESS = 0.02  # the platens' default thickness [m] (design.md)

@@ -25,9 +25,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from brittle.checks import choice, positive
-from fem.elasticity import PLANES, PlaneElasticity, edge_pressure_forces, factorize, lame
-from fem.mesh import Layer, TriMesh, mesh_layers, mesh_to_target
-from fem.platen import STEEL_E, STEEL_NU, STEEL_THICKNESS
+from brittle.fem.elasticity import PLANES, PlaneElasticity, edge_pressure_forces, factorize, lame
+from brittle.fem.mesh import Layer, TriMesh, mesh_layers, mesh_to_target
+from brittle.fem.platen import STEEL_E, STEEL_NU, STEEL_THICKNESS
 
 INTERFACES = ("frictionless", "bonded", "none")
 SPECIMEN, BOTTOM, TOP = "specimen", "bottom_platen", "top_platen"

@@ -3,7 +3,7 @@ import json
 
 
 def test_bench_prints_and_writes_the_throughput(tmp_path, capsys):
-    from cases import cli
+    from brittle.cases import cli
 
     assert cli.main(["bench", "--particles", "500", "--steps", "20", "--out", str(tmp_path), "--json"]) == 0
     printed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])

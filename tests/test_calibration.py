@@ -5,15 +5,15 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from calibration import fits
-from calibration.conditions import condition_specs, heldout_specs, parse_conditions, sweep_specs
-from calibration.elastic import two_parameter
-from calibration.energy import ReferenceCache, calibration_setup, load_bearing, reference_key, solve_scene
-from coupling.platens import PlatenSpec
-from coupling.scene import Pressure, Scene
-from dem.material import Material
-from dem.packing import Packing, hex_lattice, radius_for_area_fraction, random_packing, sample_radii
-from fem.reference import analytic_energy
+from brittle.calibration import fits
+from brittle.calibration.conditions import condition_specs, heldout_specs, parse_conditions, sweep_specs
+from brittle.calibration.elastic import two_parameter
+from brittle.calibration.energy import ReferenceCache, calibration_setup, load_bearing, reference_key, solve_scene
+from brittle.coupling.platens import PlatenSpec
+from brittle.coupling.scene import Pressure, Scene
+from brittle.dem.material import Material
+from brittle.dem.packing import Packing, hex_lattice, radius_for_area_fraction, random_packing, sample_radii
+from brittle.fem.reference import analytic_energy
 
 
 def test_hex_lattice_alpha_matches_closed_form():

@@ -4,12 +4,12 @@ import json
 import pytest
 
 from brittle.checks import InputError
-from calibration.conditions import HELDOUT, PackingSpec
-from calibration.energy import ReferenceCache
-from calibration.study import Options, run_study
-from calibration.sweep import executor, run_tasks
-from cases import cli
-from dem.packing import radius_for_area_fraction
+from brittle.calibration.conditions import HELDOUT, PackingSpec
+from brittle.calibration.energy import ReferenceCache
+from brittle.calibration.study import Options, run_study
+from brittle.calibration.sweep import executor, run_tasks
+from brittle.cases import cli
+from brittle.dem.packing import radius_for_area_fraction
 
 W = 0.1
 
@@ -60,7 +60,7 @@ def test_cli_refuses_bad_conditions(bad, capsys):
 
 def test_cli_writes_outputs(tmp_path, capsys, monkeypatch):
     """The CLI path (CSV, figures, JSON line) on the tiny sweep."""
-    import cases.calibrate as calibrate
+    import brittle.cases.calibrate as calibrate
 
     monkeypatch.setattr(calibrate, "sweep_specs", lambda conditions, heldout=True: tiny_specs())
     out = tmp_path / "cal"

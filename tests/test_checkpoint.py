@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from coupling.platens import PlatenSpec
-from coupling.scene import Scene, Velocity
-from dem.material import Material
-from dem.packing import random_packing
+from brittle.coupling.platens import PlatenSpec
+from brittle.coupling.scene import Scene, Velocity
+from brittle.dem.material import Material
+from brittle.dem.packing import random_packing
 
 MAT = Material(E=30e9, nu=0.22, tensile_strength=3e6, cohesion=3e6, friction_angle=30.0)
 

@@ -4,12 +4,12 @@ import math
 import numpy as np
 import pytest
 
-from coupling.platens import PlatenSpec
-from dem import static
-from dem.measure import affine_strain, hex_interior_window
-from coupling.scene import Pressure, Scene, Velocity, calibration_scene
-from dem.material import Material
-from dem.packing import Packing, hex_lattice, random_packing
+from brittle.coupling.platens import PlatenSpec
+from brittle.dem import static
+from brittle.dem.measure import affine_strain, hex_interior_window
+from brittle.coupling.scene import Pressure, Scene, Velocity, calibration_scene
+from brittle.dem.material import Material
+from brittle.dem.packing import Packing, hex_lattice, random_packing
 
 SIZE = 0.01
 
@@ -134,7 +134,7 @@ def test_dropped_disc_contact_duration():
 
 @pytest.mark.parametrize("model", ["rigid", "fe-dynamic"])
 def test_servo_holds_the_target_stress(pack, model):
-    from coupling.scene import Servo
+    from brittle.coupling.scene import Servo
 
     mat = Material(E=30e9, nu=0.3)
     probe = scene(pack, model)
@@ -165,7 +165,7 @@ def test_ramp_in_seconds_uses_the_scene_time_step(pack, model):
 def test_pressure_on_the_top_particles_is_ramped(pack):
     """Without platens the top particles carry the pressure as loads; they ramp like a
     prescribed velocity (ramp_factor), so the first step moves them by ramp(0) of it."""
-    from dem import kernels as kr
+    from brittle.dem import kernels as kr
 
     N = 400
     run = Scene(pack, Material(E=30e9, nu=0.25), platens=None, loading=Pressure(1e6, ramp_steps=N)).build()
@@ -179,7 +179,7 @@ def test_pressure_on_the_top_particles_is_ramped(pack):
 def test_pressure_on_a_dynamic_platen_is_ramped_once(pack):
     """The top platen's nodal load ramps like the particles' (integrate applies ramp_factor
     to it; a second ramp in the coupled loop once made it ramp squared)."""
-    from dem import kernels as kr
+    from brittle.dem import kernels as kr
 
     N = 300
     run = scene(pack, "fe-dynamic", loading=Pressure(1e6, ramp_steps=N))

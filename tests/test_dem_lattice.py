@@ -4,12 +4,12 @@ import math
 import numpy as np
 import pytest
 
-from dem import static
-from dem.bonds import install_bonds
-from dem.material import Material
-from dem.measure import affine_strain, hex_interior_window, isotropic_moduli, virial_stress
-from dem.packing import hex_lattice
-from dem.simulation import Simulation
+from brittle.dem import static
+from brittle.dem.bonds import install_bonds
+from brittle.dem.material import Material
+from brittle.dem.measure import affine_strain, hex_interior_window, isotropic_moduli, virial_stress
+from brittle.dem.packing import hex_lattice
+from brittle.dem.simulation import Simulation
 
 KN = 1e10
 

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE, baseline_stiffness, install_bonds
-from dem.material import Material
-from dem.simulation import Simulation
+from brittle.dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE, baseline_stiffness, install_bonds
+from brittle.dem.material import Material
+from brittle.dem.simulation import Simulation
 
 R = 1e-3
 

@@ -28,13 +28,13 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from coupling import interface as itf
-from coupling.platens import PlatenSpec
-from coupling.scene import Pressure, Scene, Velocity, calibration_scene
-from dem.bonds import BROKEN_TENSILE, baseline_stiffness, install_bonds
-from dem.material import Material
-from dem.packing import Packing, random_packing
-from dem.simulation import LEDGER_KEYS, Simulation, SimulationError
+from brittle.coupling import interface as itf
+from brittle.coupling.platens import PlatenSpec
+from brittle.coupling.scene import Pressure, Scene, Velocity, calibration_scene
+from brittle.dem.bonds import BROKEN_TENSILE, baseline_stiffness, install_bonds
+from brittle.dem.material import Material
+from brittle.dem.packing import Packing, random_packing
+from brittle.dem.simulation import LEDGER_KEYS, Simulation, SimulationError
 
 ROCK = Material(E=30e9, nu=0.3, rho=2500.0)
 LINEAR = 1e-3      # ledger bound: elastic, no contact changes
@@ -569,8 +569,8 @@ def test_fe_static_platens_close_the_ledger(pack200, ramp, bound, interface):
 def test_loads_time_steps_and_relaxation_limits_are_checked(pack200):
     """Bad loads, a non-finite time step, relaxation limits that cannot work, rigid platens
     against the FE reference and a load on a DOF nothing resists: refused by name."""
-    from calibration.energy import reference_key
-    from dem import static
+    from brittle.calibration.energy import reference_key
+    from brittle.dem import static
 
     for bad, match in ((lambda: Pressure(0.0), "value=0.0"), (lambda: Velocity(math.nan), "value=nan"),
                        (lambda: Pressure(1e6, ramp_steps=-1), "ramp_steps=-1"),
@@ -601,10 +601,10 @@ def test_loads_time_steps_and_relaxation_limits_are_checked(pack200):
 def test_fe_and_calibration_inputs_are_checked():
     """Unit direction of a pressure, platen mesh counts, meshing iterations, study options
     and CSV columns: refused by name, not silently used."""
-    from calibration.study import Options
-    from coupling.output import write_csv
-    from fem.elasticity import edge_pressure_forces
-    from fem.mesh import Layer, mesh_to_target
+    from brittle.calibration.study import Options
+    from brittle.coupling.output import write_csv
+    from brittle.fem.elasticity import edge_pressure_forces
+    from brittle.fem.mesh import Layer, mesh_to_target
 
     with pytest.raises(InputError, match="direction=.* must be a unit vector"):
         edge_pressure_forces(np.zeros((2, 2)), np.array([[0, 1]]), 1e6, (0.0, -2.0))

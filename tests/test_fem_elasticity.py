@@ -4,8 +4,8 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from brittle.checks import InputError
-from fem.elasticity import PlaneElasticity, edge_pressure_forces, factorize, lame
-from fem.mesh import Layer, mesh_layers
+from brittle.fem.elasticity import PlaneElasticity, edge_pressure_forces, factorize, lame
+from brittle.fem.mesh import Layer, mesh_layers
 
 
 def _boundary_nodes(triangles):

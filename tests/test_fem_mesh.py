@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from fem.mesh import Layer, mesh_layers, mesh_to_target
+from brittle.fem.mesh import Layer, mesh_layers, mesh_to_target
 
 STACK = [Layer("bottom_platen", -0.02, 0.0), Layer("specimen", 0.0, 0.1), Layer("top_platen", 0.1, 0.12)]
 

@@ -4,8 +4,8 @@ import pytest
 import scipy.linalg
 
 from brittle.checks import InputError
-from fem.elasticity import factorize, lame
-from fem.platen import STEEL_E, STEEL_NU, STEEL_RHO, build_platen
+from brittle.fem.elasticity import factorize, lame
+from brittle.fem.platen import STEEL_E, STEEL_NU, STEEL_RHO, build_platen
 
 W, TP, P = 0.1, 0.02, 1e6
 

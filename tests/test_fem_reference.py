@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from cases.cli import main
-from fem.elasticity import edge_pressure_forces
-from fem.reference import analytic_energy, solve_reference
+from brittle.cases.cli import main
+from brittle.fem.elasticity import edge_pressure_forces
+from brittle.fem.reference import analytic_energy, solve_reference
 
 P, W, H, E, NU = 1e6, 0.1, 0.1, 30e9, 0.3
 U_PAPER = 0.15166666666666667  # p^2 (1 - nu^2) W H / (2E), plane strain

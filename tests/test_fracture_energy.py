@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from dem.bonds import baseline_stiffness, install_bonds
-from dem.material import Material
-from dem.simulation import Simulation
+from brittle.dem.bonds import baseline_stiffness, install_bonds
+from brittle.dem.material import Material
+from brittle.dem.simulation import Simulation
 
 R = 1e-3
 
@@ -168,8 +168,8 @@ def test_synchronised_velocity_is_the_midpoint_of_the_step_under_a_ramped_load()
     """The correction takes kinetic energy at the synchronised velocity v- + dt/2 a; for a
     disc whose load is still ramping that is the midpoint of integrate's v- and v+ (with
     the full load instead it was not)."""
-    from dem.fracture import _sync
-    from dem.kernels import ramp_factor
+    from brittle.dem.fracture import _sync
+    from brittle.dem.kernels import ramp_factor
 
     mat = Material(**STRENGTH)
     sim = chain(2, mat)

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from calibration.gf import back_analysis, check_curve, fit_root, read_curve, sign_change
-from cases import cli
-from cases.gf import back_analyse, scene, synthetic_experiment
-from cases.size_objectivity import Specimen
+from brittle.calibration.gf import back_analysis, check_curve, fit_root, read_curve, sign_change
+from brittle.cases import cli
+from brittle.cases.gf import back_analyse, scene, synthetic_experiment
+from brittle.cases.size_objectivity import Specimen
 
 TRIALS = [20.0, 35.0, 50.0, 80.0, 120.0]
 
@@ -55,7 +55,7 @@ def test_several_sign_changes_are_refused():
 
 
 def test_bad_input_inside_a_worker_stays_an_input_error():
-    from calibration.gf import run_all
+    from brittle.calibration.gf import run_all
 
     def refuse(x):
         raise InputError(f"x={x!r} must be > 0")
@@ -146,7 +146,7 @@ def test_synthetic_back_analysis_on_the_same_packing_recovers_gf():
 
 
 def test_curve_without_positive_work_is_refused_before_any_run():
-    from cases.gf import back_analyse
+    from brittle.cases.gf import back_analyse
 
     d = np.linspace(0.0, 1e-4, 20)
     curve = check_curve(d, np.where(d < 2e-5, 1.0, -5.0))  # F > 0 somewhere, but W_e < 0
@@ -155,7 +155,7 @@ def test_curve_without_positive_work_is_refused_before_any_run():
 
 
 def test_double_notches_must_leave_a_ligament():
-    from cases.size_objectivity import Specimen
+    from brittle.cases.size_objectivity import Specimen
 
     with pytest.raises(InputError, match=r"notch=0.5 is outside the allowed range \[0, 0.5\)"):
         Specimen(notch=0.5)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from cases import fracture_plots
-from dem import indices
-from dem.bonds import Bonds
+from brittle.cases import fracture_plots
+from brittle.dem import indices
+from brittle.dem.bonds import Bonds
 
 D = 5e-4        # particle diameter [m]
 BOX = (0.0, 0.0, 0.05, 0.1)  # the paper's 5 cm x 10 cm specimen
@@ -274,7 +274,7 @@ def test_plots_write_pngs(tmp_path):
 def test_ladder_crack_is_one_cluster_with_links():
     """A crack between two rows of discs breaks the rungs; rungs share no particle, so
     only the links (the rows' own intact bonds) join them into one through-going crack."""
-    from dem.indices import crack_clusters, penetration
+    from brittle.dem.indices import crack_clusters, penetration
 
     n = 20
     x = np.concatenate([np.arange(n), np.arange(n)]) * 1.0 + 0.5
@@ -290,7 +290,7 @@ def test_ladder_crack_is_one_cluster_with_links():
 
 
 def test_band_angle_finds_a_straight_band_and_the_stronger_of_an_x():
-    from dem.indices import band_angle
+    from brittle.dem.indices import band_angle
 
     rng = np.random.default_rng(5)
 
@@ -400,6 +400,6 @@ def test_an_infinite_step_is_refused_not_wrapped_to_an_integer():
 @pytest.mark.parametrize("a, b, d", [(10.0, 170.0, 20.0), (0.0, 90.0, 90.0), (64.0, 64.0, 0.0), (179.5, 0.5, 1.0),
                                      (108.5, 0.0, 71.5), (30.0, 210.0, 0.0)])
 def test_axis_distance_is_the_angle_between_two_lines(a, b, d):
-    from dem.indices import axis_distance
+    from brittle.dem.indices import axis_distance
 
     assert axis_distance(a, b) == pytest.approx(d, abs=1e-12) and axis_distance(b, a) == pytest.approx(d, abs=1e-12)

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from dem import kernels as kr
-from dem.bonds import baseline_stiffness, install_bonds
-from dem.material import Material
-from dem.packing import random_packing
-from dem.simulation import Simulation
+from brittle.dem import kernels as kr
+from brittle.dem.bonds import baseline_stiffness, install_bonds
+from brittle.dem.material import Material
+from brittle.dem.packing import random_packing
+from brittle.dem.simulation import Simulation
 
 MAT = Material(E=30e9, nu=0.22, tensile_strength=3e6, cohesion=3e6, friction_angle=30.0)
 

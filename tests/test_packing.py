@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from dem.neighbours import pairs_within, skip_lists
-from dem.packing import (
+from brittle.dem.neighbours import pairs_within, skip_lists
+from brittle.dem.packing import (
     Packing,
     hex_lattice,
     radius_for_area_fraction,

@@ -11,8 +11,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = """
 import hashlib, json
-from cases.ucs import run_ucs
-from dem import kernels as kr
+from brittle.cases.ucs import run_ucs
+from brittle.dem import kernels as kr
 r = run_ucs(particles=300, strain_rate=0.4, records=100, progress=False)
 print(json.dumps({"peak": r["peak_stress"].hex(), "breaks": r["n_breaks"], "steps": r["steps"],
                   "hits": len(kr.advance.stats.cache_hits), "misses": len(kr.advance.stats.cache_misses)}))

@@ -4,8 +4,8 @@ import json
 import pytest
 
 from brittle.checks import InputError
-from cases.cli import main
-from coupling.scene_file import read, scene_from_file
+from brittle.cases.cli import main
+from brittle.coupling.scene_file import read, scene_from_file
 
 GOOD = """
 [packing]

@@ -4,9 +4,9 @@ per separated bond, and the correction paying its bank where the specimen stores
 import numpy as np
 import pytest
 
-from cases.size_objectivity import (MATERIAL, Specimen, disconnected, measure, notch_bonds, notched_tension,
+from brittle.cases.size_objectivity import (MATERIAL, Specimen, disconnected, measure, notch_bonds, notched_tension,
                                     separation)
-from dem.bonds import Bonds
+from brittle.dem.bonds import Bonds
 
 
 def test_notch_cuts_only_bonds_crossing_the_line_left_of_its_tip():
@@ -47,7 +47,7 @@ def test_disconnected_sees_the_last_intact_path():
 def test_separation_averages_the_ringing_and_waits_for_the_bank():
     """Undamped, the halves ring about the force still carried: the mean decides. The
     correction's bank must be paid (to BANK_TOLERANCE of D_frac) before the run ends."""
-    from dem.layout import BANK, D_FRAC
+    from brittle.dem.layout import BANK, D_FRAC
 
     sim, top = notched_tension(0.08, "correction")
     ringing = [1.0] + [0.005 + 0.15 * np.sin(2 * np.pi * k / 7) for k in range(140)]  # 20 periods
@@ -96,8 +96,8 @@ def test_correction_pays_its_bank_when_the_specimen_stores_enough():
 def test_default_scenes_are_in_the_localised_regime():
     """l_ch = E G_f / sigma_t^2 above the coarsest radius (bonds can soften) and well below
     the ligament (the crack localises), for the size study and for `brittle gf`'s trials."""
-    from cases.gf import SCENE
-    from cases.size_objectivity import RADII
+    from brittle.cases.gf import SCENE
+    from brittle.cases.size_objectivity import RADII
 
     def lch(gf):
         return MATERIAL.E * gf / MATERIAL.tensile_strength**2

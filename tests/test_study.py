@@ -1,6 +1,6 @@
 """brittle study's report: a failed part is reported as failed, the other parts as tables
 beside the paper's values (cases.study.report)."""
-from cases.study import PAPER, report
+from brittle.cases.study import PAPER, report
 
 
 def test_report_lists_a_failed_part_and_keeps_the_others():

@@ -2,7 +2,7 @@
 crack that cuts the specimen; the summary carries what docs/results.md reports."""
 import pytest
 
-from cases.ucs import run_ucs
+from brittle.cases.ucs import run_ucs
 
 
 @pytest.mark.parametrize("top", ["free", "held"])
@@ -28,7 +28,7 @@ def test_small_ucs_reports_p1_after_the_peak(top):
 
 def test_top_held_needs_the_particle_supports():
     from brittle.checks import InputError
-    from cases.ucs import UCS_MATERIAL, build, ucs_pack
+    from brittle.cases.ucs import UCS_MATERIAL, build, ucs_pack
 
     with pytest.raises(InputError, match="top='held'.*platens='none'"):
         build(ucs_pack(200), UCS_MATERIAL, platens="steel", top="held")
@@ -36,21 +36,21 @@ def test_top_held_needs_the_particle_supports():
 
 @pytest.mark.parametrize("safety", ["0", "1.5", "nan"])
 def test_cli_refuses_a_time_step_safety_outside_0_1(safety, tmp_path, capsys):
-    from cases import cli
+    from brittle.cases import cli
 
     assert cli.main(["ucs", "--particles", "200", "--safety", safety, "--out", str(tmp_path)]) == 2
     assert f"safety={float(safety)}" in capsys.readouterr().err
 
 
 def test_cli_refuses_platen_friction_without_platens(tmp_path, capsys):
-    from cases import cli
+    from brittle.cases import cli
 
     assert cli.main(["ucs", "--particles", "200", "--platen-friction", "0.5", "--out", str(tmp_path)]) == 2
     assert "platen_friction=0.5 applies to steel platens only" in capsys.readouterr().err
 
 
 def test_analyse_bisects_p1_to_the_break(tmp_path):
-    from cases.ucs import analyse
+    from brittle.cases.ucs import analyse
 
     r = run_ucs(particles=400, strain_rate=0.4, progress=False, out=tmp_path, frames=1)
     a = analyse(tmp_path, widths=(2,))
@@ -68,7 +68,7 @@ def test_hold_stops_the_top_until_calm_and_resumes(platens):
     loading resumes at the velocity it had; nothing to hold without new breaks."""
     import numpy as np
 
-    from cases.ucs import UCS_MATERIAL, Probe, build, hold_until_calm, ucs_pack, wave_transit_steps
+    from brittle.cases.ucs import UCS_MATERIAL, Probe, build, hold_until_calm, ucs_pack, wave_transit_steps
 
     pack = ucs_pack(400)
     run = build(pack, UCS_MATERIAL, platens=platens, strain_rate=0.4)
@@ -97,7 +97,7 @@ def test_ensemble_statistics_and_rate_check_over_seeds(tmp_path):
     import numpy as np
 
     from brittle.checks import InputError
-    from cases.ucs import _over_packings_line, ensemble, over_packings
+    from brittle.cases.ucs import _over_packings_line, ensemble, over_packings
 
     kw = dict(particles=300, strain_rate=0.4, records=200)
     e = ensemble([1, 2], check_rate=True, out=tmp_path, **kw)
@@ -138,7 +138,7 @@ def test_an_angle_over_packings_averages_each_packing_then_the_packings():
     """over_packings: per packing the mean of its replicas' angles to the horizontal
     (a band at 108.5 deg is 71.5 deg to it), runs without P1 or without the angle left out;
     over packings the mean of the means, its standard error and its distance to theta."""
-    from cases.ucs import over_packings
+    from brittle.cases.ucs import over_packings
 
     def row(angle, p1=2e-4):
         return {"band_angle_deg": angle, "report_strain": p1}
@@ -161,7 +161,7 @@ def test_the_ensemble_groups_the_replicas_of_each_packing(tmp_path, monkeypatch)
     made up here, so that the answer is known: seed 5 at 108.5 and 113 deg, seed 7 at 66
     and 75 deg, i.e. 69.25 and 70.5 deg to the horizontal), theta from the runs, and
     ensemble.md ends with their lines."""
-    import cases.ucs as ucs
+    import brittle.cases.ucs as ucs
 
     band = {(5, 0): 108.5, (5, 1): 113.0, (7, 0): 66.0, (7, 1): 75.0}
 
@@ -196,7 +196,7 @@ def test_replicas_sample_one_packing_at_time_steps_a_user_can_type(tmp_path):
     import numpy as np
 
     from brittle.checks import InputError
-    from cases.ucs import ensemble, replica_safety
+    from brittle.cases.ucs import ensemble, replica_safety
 
     assert [replica_safety(0.8, k) for k in range(4)] == [0.8, 0.7996, 0.7992, 0.7988]
     kw = dict(particles=300, strain_rate=0.4, records=200)
@@ -224,7 +224,7 @@ def test_two_parameter_stiffness_sets_the_poisson_ratio():
     import dataclasses
 
     from brittle.checks import InputError
-    from cases.ucs import UCS_MATERIAL, stiffness_factors, ucs_pack
+    from brittle.cases.ucs import UCS_MATERIAL, stiffness_factors, ucs_pack
 
     r = run_ucs(particles=1500, strain_rate=0.4, progress=False, stiffness="two-parameter")
     assert r["stiffness"] == "two-parameter" and 0.0 < r["shear_calibration"] < 1.0

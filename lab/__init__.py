@@ -1,0 +1,1 @@
+"""The laboratory: specimens, test procedures (compression, biaxial, notched tension), ensembles over packings and their statistics, the paper's targets."""

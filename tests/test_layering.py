@@ -1,0 +1,103 @@
+"""The layering as a test: which package may import which, and no reaching into another
+package's private names (from-imports of `_name`, or `obj._name` where `_name` belongs
+to another package)."""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = "brittle"
+# package -> the brittle packages it may import (besides itself and the base)
+ALLOWED = {
+    BASE: set(),
+    "dem": set(),
+    "fem": set(),
+    "coupling": {"dem", "fem"},
+    "calibration": {"coupling", "dem", "fem"},
+    "lab": {"calibration", "coupling", "dem", "fem"},
+    "cases": {"lab", "calibration", "coupling", "dem", "fem"},
+}
+FOLDER = {name: ROOT / (name if name != BASE else "brittle") for name in ALLOWED}
+
+
+def modules():
+    for pkg, folder in FOLDER.items():
+        for path in sorted(folder.glob("*.py")):
+            yield pkg, path
+
+
+def target(node, path) -> list[str]:
+    """The absolute module names an import statement names."""
+    if isinstance(node, ast.Import):
+        return [a.name for a in node.names]
+    if node.level:
+        raise AssertionError(f"{path}:{node.lineno}: relative import; use brittle.<package>.<module>")
+    return [node.module]
+
+
+def package_of(module: str) -> str | None:
+    parts = module.split(".")
+    if parts[0] != BASE:
+        return None
+    if len(parts) > 1 and parts[1] in ALLOWED and parts[1] != BASE:
+        return parts[1]
+    return BASE
+
+
+def private_names(pkg: str) -> set[str]:
+    """`_names` a package defines: functions, classes, attributes assigned on self, module globals."""
+    names = set()
+    for path in FOLDER[pkg].glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+                names.add(node.name)
+            elif isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store):
+                names.add(node.attr)
+            elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+                names.add(node.id)
+    return {n for n in names if n.startswith("_") and not n.startswith("__")}
+
+
+PRIVATE = {pkg: private_names(pkg) for pkg in ALLOWED}
+
+
+@pytest.mark.parametrize("pkg,path", list(modules()), ids=lambda v: str(v.relative_to(ROOT)) if isinstance(v, Path) else v)
+def test_imports_follow_the_layers(pkg, path):
+    bad = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if not isinstance(node, (ast.Import, ast.ImportFrom)):
+            continue
+        for module in target(node, path):
+            top = module.split(".")[0]
+            assert top not in {"dem", "fem", "coupling", "calibration", "lab", "cases"}, \
+                f"{path}:{node.lineno}: import {module}: use brittle.{module}"
+            other = package_of(module)
+            if other is None or other in (pkg, BASE):
+                continue
+            if other not in ALLOWED[pkg]:
+                bad.append(f"line {node.lineno}: {pkg} imports {module}")
+            if isinstance(node, ast.ImportFrom):
+                bad += [f"line {node.lineno}: private {a.name} from {module}" for a in node.names
+                        if a.name.startswith("_")]
+    assert not bad, f"{path.relative_to(ROOT)}: " + "; ".join(bad)
+
+
+@pytest.mark.parametrize("pkg,path", list(modules()), ids=lambda v: str(v.relative_to(ROOT)) if isinstance(v, Path) else v)
+def test_no_reaching_into_another_packages_private_names(pkg, path):
+    others = set().union(*(PRIVATE[p] for p in ALLOWED if p != pkg)) - PRIVATE[pkg]
+    bad = [f"line {n.lineno}: .{n.attr}" for n in ast.walk(ast.parse(path.read_text()))
+           if isinstance(n, ast.Attribute) and n.attr in others
+           and not (isinstance(n.value, ast.Name) and n.value.id in ("self", "cls"))]
+    assert not bad, f"{path.relative_to(ROOT)} uses private names of another package: " + "; ".join(bad)
+
+
+def test_the_scan_sees_a_violation(tmp_path):
+    """The scan is not vacuous: a dem module importing coupling, and coupling using a dem
+    private, are both caught."""
+    src = "from brittle.coupling.scene import Scene\n"
+    node = ast.parse(src).body[0]
+    assert package_of(node.module) == "coupling" and "coupling" not in ALLOWED["dem"]
+    assert "_adj_ptr" in PRIVATE["dem"] and "_adj_ptr" not in PRIVATE["coupling"]

@@ -1,0 +1,50 @@
+"""One import namespace: the wheel installs brittle.dem, brittle.fem, ... and nothing else
+at the top level, so `import dem` fails outside the repository."""
+from __future__ import annotations
+
+import subprocess
+import sys
+import venv
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SUBPACKAGES = ("dem", "fem", "coupling", "calibration", "lab", "cases")
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("wheel")
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation",
+                    "-w", str(out), str(ROOT)], check=True, capture_output=True)
+    (whl,) = out.glob("brittle-*.whl")
+    return whl
+
+
+def test_wheel_holds_one_top_level_package(wheel):
+    with zipfile.ZipFile(wheel) as z:
+        tops = {name.split("/")[0] for name in z.namelist() if not name.split("/")[0].endswith(".dist-info")}
+        names = set(z.namelist())
+    assert tops == {"brittle"}
+    for sub in SUBPACKAGES:
+        assert f"brittle/{sub}/__init__.py" in names
+
+
+def test_fresh_environment_imports_brittle_dem_but_not_dem(wheel, tmp_path):
+    env = tmp_path / "env"
+    venv.EnvBuilder(with_pip=True).create(env)
+    py = env / "bin" / "python"
+    subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)],
+                   check=True, capture_output=True)
+    code = ("import importlib.util as u, brittle.dem, brittle.fem, brittle.coupling, brittle.calibration, "
+            "brittle.lab, brittle.cases\n"
+            "print(brittle.dem.__file__)\n"
+            "print([m for m in ('dem', 'fem', 'coupling', 'calibration', 'lab', 'cases') if u.find_spec(m)])")
+    out = subprocess.run([str(py), "-c", code], cwd=tmp_path, check=True, capture_output=True, text=True).stdout
+    where, found = out.splitlines()
+    assert Path(where).is_relative_to(env)
+    assert found == "[]"
+    bad = subprocess.run([str(py), "-c", "import dem"], cwd=tmp_path, capture_output=True, text=True)
+    assert bad.returncode != 0 and "No module named 'dem'" in bad.stderr
