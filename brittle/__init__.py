@@ -40,6 +40,13 @@ _EXPORTS = {
     "calibration_scene": "brittle.coupling.scene",
     "scene_from_file": "brittle.coupling.scene_file",
     "InputError": "brittle.checks",
+    "back_analysis": "brittle.calibration.gf",
+    "read_curve": "brittle.calibration.gf",
+    "ucs_pack": "brittle.cases.ucs",
+    "energy_alpha": "brittle.cases.ucs",
+    "run_ucs": "brittle.cases.ucs",
+    "notched_tension": "brittle.cases.size_objectivity",
+    "mohr_coulomb_fit": "brittle.cases.envelope",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
