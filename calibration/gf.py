@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 import re
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,28 +28,12 @@ import numpy as np
 
 from brittle import checks
 from brittle.checks import InputError
-from brittle.calibration.sweep import executor, run_tasks
+from brittle.sweep import sweep
 
 MIN_POINTS = 5
 MAX_DISPLACEMENT = 1.0  # m: a specimen displacement above it is a unit error (mm or um given as m)
 MAX_FORCE = 1e8  # N/m: 100 MPa over a 1 m wide specimen; above it the force is not in N per m
 FIELD_SPLIT = re.compile(r"[,;\s]+")
-
-
-def run_all(fn, items, workers: int = 1, *, weights=None, desc: str = "runs") -> list:
-    """[fn(x) for x in items] through calibration.sweep.run_tasks (heaviest `weights` first,
-    tqdm on stderr): in `workers` processes (sweep.executor; fn and items picklable), or in
-    one thread when workers == 1 (any callable). A failed item raises RuntimeError, or
-    InputError where its run refused its input."""
-    workers = checks.positive_int("workers", workers)
-    with ThreadPoolExecutor(1) if workers == 1 else executor(workers) as ex:
-        out = run_tasks(ex, fn, items, weights=weights, desc=desc)
-    for x, r in zip(items, out):
-        if isinstance(r, dict) and set(r) == {"error"}:
-            if r["error"].startswith("InputError: "):  # bad input stays bad input (a clean exit 2)
-                raise InputError(f"{desc}: {r['error'].removeprefix('InputError: ')}")
-            raise RuntimeError(f"{desc}: the run for {x!r} failed: {r['error']}")
-    return out
 
 
 @dataclass(frozen=True)
@@ -271,9 +254,11 @@ def fit_root(gf, f, degree: int = 1) -> GfFit:
     return GfFit(root, (lo, hi), tuple(float(x) for x in c), degree, r2)
 
 
-def back_analysis(runner, trials, w_e: float, *, degree: int = 1, workers: int = 1, verify: bool = False) -> dict:
+def back_analysis(runner, trials, w_e: float, *, degree: int = 1, workers: int = 1, scheduler: str | None = None,
+                  verify: bool = False) -> dict:
     """Steps 3-9: W_c = runner(gf) for every trial G_f (a float, or a dict with 'work'),
-    f = W_c - W_e, the fit and its root. With verify, the root is run once more and
+    f = W_c - W_e, the fit and its root (trials through brittle.sweep: `workers` processes
+    or a dask `scheduler`; runner picklable unless workers == 1). With verify, the root is run once more and
     'residual_work' = W_c(root) - W_e. Returns fit (GfFit), trials (one dict each, sorted
     by G_f, with gf, work, f) and residual_work (None without verify)."""
     gfs = sorted(checks.positive("trial G_f", g) for g in trials)
@@ -286,7 +271,8 @@ def back_analysis(runner, trials, w_e: float, *, degree: int = 1, workers: int =
         out.update(gf=g, f=out["work"] - w_e)
         return out
 
-    rows = [row(g, r) for g, r in zip(gfs, run_all(runner, gfs, workers, weights=gfs, desc="G_f trials"))]
+    rows = [row(g, r) for g, r in zip(gfs, sweep(runner, gfs, workers, scheduler=scheduler, weights=gfs,
+                                                                    desc="G_f trials"))]
     fit = fit_root([r["gf"] for r in rows], [r["f"] for r in rows], degree)
     check = row(fit.gf, runner(fit.gf)) if verify else None
     return {"fit": fit, "trials": rows, "w_e": w_e, "verification": check,

@@ -28,7 +28,7 @@ from brittle.calibration.conditions import HELDOUT, PackingSpec, condition_specs
 from brittle.calibration.elastic import two_parameter
 from brittle.calibration.energy import (INTERFACES, ReferenceCache, calibration_setup, load_bearing, reference_key, solve_fe,
                                 solve_scene)
-from brittle.calibration.sweep import run_tasks
+from brittle.sweep import Failed, SweepError, run_tasks
 from brittle.coupling.scene import Pressure
 from brittle.dem.packing import Packing
 from brittle.fem.reference import DEFAULT_ELEMENTS
@@ -163,17 +163,17 @@ def run_study(specs: list[PackingSpec], ex, cache: ReferenceCache, options: Opti
 
     jobs = [("reference", k) for k in missing] + [("packing", (s, options)) for s in specs]
     weights = [FE_WEIGHT] * len(missing) + [s.n for s in specs]
-    results = run_tasks(ex, dispatch, jobs, weights=weights, desc="packings and FE references")
+    results = run_tasks(ex, dispatch, jobs, weights=weights, desc="packings and FE references", on_error="keep")
     for k, res in zip(missing, results):
-        if "error" in res:
-            raise RuntimeError(f"FE reference {k} failed: {res['error']}")
+        if isinstance(res, Failed):
+            raise SweepError(f"FE reference {k} failed: {res}")
         cache.put(k, res)
     t_pass1 = time.perf_counter() - t0
 
     runs, packings, failed = [], [], []
     for spec, res in zip(specs, results[len(missing):]):
-        if "error" in res:
-            failed.append({"key": spec.key, "error": res["error"]})
+        if isinstance(res, Failed):
+            failed.append({"key": spec.key, "error": str(res)})
             continue
         r = res["record"]
         fe = cache.known(keys[(spec.width, spec.height)])
@@ -185,7 +185,7 @@ def run_study(specs: list[PackingSpec], ex, cache: ReferenceCache, options: Opti
         packings.append(res["packing"])
     fit_runs = [r for r in runs if not r["heldout"]]
     if not fit_runs:
-        raise RuntimeError(f"every packing of the fit set failed: {failed}")
+        raise SweepError(f"every packing of the fit set failed: {failed}")
     u_fem = cache.known(fit_key)["energy"]
     law = {"all": _fit_laws(fit_runs, u_fem)}
     groups = {str(c): [r for r in fit_runs if r["condition"] == c] for c in sorted({r["condition"] for r in fit_runs})}
@@ -211,7 +211,8 @@ def run_study(specs: list[PackingSpec], ex, cache: ReferenceCache, options: Opti
     small = sorted(range(len(runs)), key=lambda k: runs[k]["n"])[:options.relax_runs]
     jobs += [("relax", (packings[k], options)) for k in small]
     weights += [runs[k]["n"] for k in small]
-    results = run_tasks(ex, dispatch, jobs, weights=weights, desc="corrected checks")
+    results = [{"error": str(res)} if isinstance(res, Failed) else res
+               for res in run_tasks(ex, dispatch, jobs, weights=weights, desc="corrected checks", on_error="keep")]
     two = results[len(runs):len(jobs) - len(small)]
     relax = [dict(res, key=runs[k]["key"]) for k, res in zip(small, results[len(jobs) - len(small):])]
     for r, res in zip(runs, results):

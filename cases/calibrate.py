@@ -23,7 +23,7 @@ from brittle.atomic import save_figure, write_json, write_text
 from brittle.calibration.conditions import CONDITIONS, parse_conditions, sweep_specs
 from brittle.calibration.energy import INTERFACES, ReferenceCache
 from brittle.calibration.study import Options, run_study
-from brittle.calibration.sweep import executor
+from brittle.sweep import executor
 from brittle.fem.reference import DEFAULT_ELEMENTS
 
 COLUMNS = ("key", "condition", "label", "heldout", "arrangement", "n_generated", "n", "removed", "radius", "std",

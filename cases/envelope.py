@@ -18,7 +18,7 @@ import numpy as np
 
 from brittle import checks
 from brittle.atomic import write_json, write_text
-from brittle.calibration.gf import run_all
+from brittle.sweep import sweep
 from brittle.cases.figures import finish
 from brittle.cases.ucs import STRAIN_RATE, UCS_MATERIAL, UCS_PARTICLES, has_angle_at_p1, run_ucs, to_horizontal
 
@@ -72,7 +72,7 @@ def envelope(seeds, confinements, *, workers=1, out=None, strain_rate=STRAIN_RAT
     cases = [dict(kw, seed=s, confinement=c, strain_rate=strain_rate,
                   out=(Path(out) / f"seed_{s}_p{c / 1e6:g}") if out else None) for s in seeds for c in conf]
     # heavier first: a confined run goes further before it softens
-    rows = run_all(_case, cases, workers, weights=[1.0 + x["confinement"] / 1e6 for x in cases],
+    rows = sweep(_case, cases, workers, weights=[1.0 + x["confinement"] / 1e6 for x in cases],
                    desc="biaxial runs")
     for r in rows:
         r["band_to_horizontal_deg"] = to_horizontal(r["band_angle_deg"])

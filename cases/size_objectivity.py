@@ -43,7 +43,8 @@ import numpy as np
 
 from brittle import checks
 from brittle.atomic import save_figure, write_json, write_text
-from brittle.calibration.gf import Loading, displacement_run, force_dropped, run_all
+from brittle.calibration.gf import Loading, displacement_run, force_dropped
+from brittle.sweep import sweep
 from brittle.coupling.output import write_csv
 from brittle.dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE, baseline_stiffness, install_bonds
 from brittle.dem.layout import BANK, D_FRAC
@@ -268,7 +269,7 @@ def study(radii=RADII, models=tuple(MODELS), velocity: float = VELOCITY, *, spec
     cases = [dict(radius=r, model=m, velocity=velocity, **common) for m in models for r in radii]
     slow = [dict(radius=radii[0], model=m, velocity=0.5 * velocity, **common) for m in models] if rate_check else []
     runs = cases + slow
-    rows = run_all(_measure_case, runs, workers, weights=[1.0 / (c["radius"] ** 3 * c["velocity"]) for c in runs],
+    rows = sweep(_measure_case, runs, workers, weights=[1.0 / (c["radius"] ** 3 * c["velocity"]) for c in runs],
                    desc="size objectivity")
     main, halved = rows[:len(cases)], rows[len(cases):]
     pairs = [(next(r for r in main if r["model"] == s["model"] and r["radius"] == s["radius"]), s) for s in halved]

@@ -32,7 +32,7 @@ from brittle import checks
 from brittle.atomic import write_json, write_text
 from brittle.calibration.elastic import RATIO_RANGE, two_parameter
 from brittle.calibration.energy import macro_moduli
-from brittle.calibration.gf import run_all
+from brittle.sweep import sweep
 from brittle.coupling.output import VtkSeries, write_csv
 from brittle.coupling.platens import PlatenSpec
 from brittle.coupling.scene import Pressure, Scene, Velocity
@@ -483,7 +483,7 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
              **kw) -> dict:
     """run_ucs on every packing seed and `replicas` replicas of each (replica_safety; files of
     replica 0 under out/seed_S), with check_rate again at half the rate, through
-    calibration.gf.run_all. Returns the rows (one per run) and per seed the mean peak over
+    brittle.sweep.sweep. Returns the rows (one per run) and per seed the mean peak over
     its replicas and its standard error; over all runs: the mean and standard deviation of
     the peak; over the runs that reached P1, how many, those whose band lies within 10 deg of
     Mohr-Coulomb, the mean D at P1; the band and the direction over packings (over_packings);
@@ -503,7 +503,7 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
     cases = [dict(kw, seed=s, replica=k, safety=replica_safety(safety, k), strain_rate=r,
                   out=(Path(out) / f"seed_{s}") if out and r == strain_rate and k == 0 else None)
              for r in rates for s in seeds for k in range(replicas)]
-    runs = run_all(_ucs_case, cases, workers, weights=[1.0 / c["strain_rate"] for c in cases], desc="ucs runs")
+    runs = sweep(_ucs_case, cases, workers, weights=[1.0 / c["strain_rate"] for c in cases], desc="ucs runs")
     n = len(seeds) * replicas
     rows = runs[:n]
     peaks = np.array([r["peak_stress"] for r in rows])

@@ -55,15 +55,15 @@ def test_several_sign_changes_are_refused():
 
 
 def test_bad_input_inside_a_worker_stays_an_input_error():
-    from brittle.calibration.gf import run_all
+    from brittle.sweep import SweepError, sweep
 
     def refuse(x):
         raise InputError(f"x={x!r} must be > 0")
 
     with pytest.raises(InputError, match=r"runs: x=-1 must be > 0"):
-        run_all(refuse, [-1])
-    with pytest.raises(RuntimeError, match="ZeroDivisionError"):
-        run_all(lambda x: 1 / x, [0])
+        sweep(refuse, [-1])
+    with pytest.raises(SweepError, match="the run for 0 failed: ZeroDivisionError"):
+        sweep(lambda x: 1 / x, [0])
 
 
 def test_root_just_outside_the_bracket_is_accepted_far_outside_refused():

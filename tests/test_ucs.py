@@ -173,7 +173,7 @@ def test_the_ensemble_groups_the_replicas_of_each_packing(tmp_path, monkeypatch)
                  "direction_to_mohr_coulomb_deg": 0.0, "energy_residual": 0.0, "strain_rate": c["strain_rate"],
                  "mohr_coulomb_angle_deg": 62.0, "wall_time": 1.0} for c in cases]
 
-    monkeypatch.setattr(ucs, "run_all", fake)
+    monkeypatch.setattr(ucs, "sweep", fake)
     e = ucs.ensemble([5, 7], replicas=2, out=tmp_path)
     for name in ("band", "direction"):  # the direction here is the band's mirror: the same to the horizontal
         o = e[f"{name}_over_packings"]

@@ -7,7 +7,7 @@ from brittle.checks import InputError
 from brittle.calibration.conditions import HELDOUT, PackingSpec
 from brittle.calibration.energy import ReferenceCache
 from brittle.calibration.study import Options, run_study
-from brittle.calibration.sweep import executor, run_tasks
+from brittle.sweep import executor, run_tasks
 from brittle.cases import cli
 from brittle.dem.packing import radius_for_area_fraction
 
