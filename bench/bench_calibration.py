@@ -22,8 +22,8 @@ from brittle.calibration import fits
 from brittle.calibration.conditions import PackingSpec, parse_conditions, sweep_specs
 from brittle.calibration.descriptors import describe
 from brittle.calibration.energy import ReferenceCache, calibration_setup, load_bearing, reference_key
-from brittle.sweep import executor, run_tasks
 from brittle.dem.packing import radius_for_area_fraction
+from brittle.sweep import executor, run_tasks
 
 SWEEPS = (1, 4, 8, 16, 32, 64, 1024)
 

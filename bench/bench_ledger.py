@@ -20,6 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 import test_dem_two_particle as two  # noqa: E402
 import test_extremes as ext  # noqa: E402
+
 from brittle.coupling.platens import PlatenSpec  # noqa: E402
 from brittle.coupling.scene import Pressure, calibration_scene  # noqa: E402
 

@@ -47,12 +47,12 @@ from pathlib import Path  # noqa: E402
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
+from machine import load, revision, uptime  # noqa: E402
 
-from brittle.cases.ucs import UCS_RMAX, ucs_pack  # noqa: E402
 from brittle.dem.bonds import Bonds, install_bonds  # noqa: E402
 from brittle.dem.material import Material  # noqa: E402
 from brittle.dem.simulation import Simulation  # noqa: E402
-from machine import load, revision, uptime  # noqa: E402
+from brittle.lab.specimens import UCS_RMAX, ucs_pack  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PEERS = Path(os.environ.get("PEERS_DIR", ROOT.parent / "shared" / "peers"))

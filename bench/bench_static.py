@@ -37,11 +37,11 @@ import sys  # noqa: E402
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
+from machine import clock, load, revision, since, uptime  # noqa: E402
 
 from brittle.coupling.platens import PlatenSpec  # noqa: E402
 from brittle.coupling.scene import Pressure, calibration_scene  # noqa: E402
 from brittle.dem.packing import radius_for_area_fraction, random_packing  # noqa: E402
-from machine import load, revision, uptime, clock, since  # noqa: E402
 
 
 def scene(pack, ramp=0, qs_every=1):

@@ -42,11 +42,15 @@ _EXPORTS = {
     "InputError": "brittle.checks",
     "back_analysis": "brittle.calibration.gf",
     "read_curve": "brittle.calibration.gf",
-    "ucs_pack": "brittle.cases.ucs",
-    "energy_alpha": "brittle.cases.ucs",
-    "run_ucs": "brittle.cases.ucs",
-    "notched_tension": "brittle.cases.size_objectivity",
-    "mohr_coulomb_fit": "brittle.cases.envelope",
+    "ucs_pack": "brittle.lab.specimens",
+    "energy_alpha": "brittle.lab.compression",
+    "run_ucs": "brittle.lab.compression",
+    "notched_tension": "brittle.lab.specimens",
+    "mohr_coulomb_fit": "brittle.lab.envelope",
+    "envelope": "brittle.lab.envelope",
+    "ensemble": "brittle.lab.ensembles",
+    "Specimen": "brittle.lab.specimens",
+    "sweep": "brittle.sweep",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

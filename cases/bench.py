@@ -12,10 +12,11 @@ from pathlib import Path
 
 from brittle import checks
 from brittle.atomic import write_json
-from brittle.cases.ucs import UCS_PARTICLES, UCS_RMAX, ucs_pack
+from brittle.cases.contract import command
 from brittle.dem.bonds import baseline_stiffness, install_bonds
 from brittle.dem.material import Material
 from brittle.dem.simulation import Simulation
+from brittle.lab.specimens import UCS_PARTICLES, UCS_RMAX, ucs_pack
 
 
 def loaded_scene(pack, material=Material(E=30e9, nu=0.22), contacts=True):
@@ -47,19 +48,16 @@ def throughput(particles: int = UCS_PARTICLES, steps: int = 2000, seed: int = 1)
 
 
 def add_parser(sub):
-    p = sub.add_parser("bench", help="stepping throughput on the uniaxial pack")
+    p = command(sub, "bench", run, help="stepping throughput on the uniaxial pack")
     p.add_argument("--particles", type=int, default=UCS_PARTICLES)
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--trade", action="store_true", help="measure the speed-accuracy trade (cases.trade), minutes")
-    p.add_argument("--out", default="results/bench")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=run)
 
 
 def run(args) -> dict:
     if args.trade:
-        from brittle.cases.trade import trade
+        from brittle.lab.trade import trade
 
         res = trade(args.out)
         print(Path(res["table"]).read_text())

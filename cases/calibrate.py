@@ -23,8 +23,9 @@ from brittle.atomic import save_figure, write_json, write_text
 from brittle.calibration.conditions import CONDITIONS, parse_conditions, sweep_specs
 from brittle.calibration.energy import INTERFACES, ReferenceCache
 from brittle.calibration.study import Options, run_study
-from brittle.sweep import executor
+from brittle.cases.contract import command
 from brittle.fem.reference import DEFAULT_ELEMENTS
+from brittle.sweep import executor
 
 COLUMNS = ("key", "condition", "label", "heldout", "arrangement", "n_generated", "n", "removed", "radius", "std",
            "rmin", "rmax", "mix", "seed", "method", "width", "height", "area_fraction", "r_mean", "r_std",
@@ -36,25 +37,25 @@ COLUMNS = ("key", "condition", "label", "heldout", "arrangement", "n_generated",
 
 
 def add_parser(sub):
-    p = sub.add_parser("calibrate", help="strain-energy calibration over the five conditions",
-                       description=__doc__.splitlines()[0])
+    p = command(sub, "calibrate", run, sweep=True, help="strain-energy calibration over the five conditions",
+                description=__doc__.splitlines()[0])
     p.add_argument("--conditions", default=",".join(map(str, CONDITIONS)),
                    help="comma-separated subset of 1,2,3,4,5 (default %(default)s)")
-    p.add_argument("--workers", type=int, default=2, help="local worker processes (default %(default)s)")
-    p.add_argument("--scheduler", default=None, help="dask.distributed scheduler address (instead of local processes)")
+    p.add_argument("--no-heldout", dest="heldout", action="store_false", help="skip the held-out packings")
+    add_options(p)
+    return p
+
+
+def add_options(p):
+    """The options of a calibration sweep besides the conditions (shared with `brittle conditions`)."""
     p.add_argument("--interface", default="frictionless", choices=INTERFACES,
                    help="specimen-platen interface, the same in DEM and FE; none = no platens (default %(default)s)")
     p.add_argument("--elements", type=int, default=DEFAULT_ELEMENTS,
                    help="FE specimen triangles of the references (default %(default)s)")
-    p.add_argument("--no-heldout", dest="heldout", action="store_false", help="skip the held-out packings")
     p.add_argument("--two-parameter-nu", type=float, default=0.2,
                    help="target nu of the kn/ks calibration demo, 0 to skip (default %(default)s)")
     p.add_argument("--relax-check", type=int, default=0, metavar="K",
                    help="cross-check the static solve by dynamic relaxation on the K smallest runs (default 0)")
-    p.add_argument("--out", default="results/calibrate", help="output folder (default %(default)s)")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON line on stdout")
-    p.set_defaults(func=run)
-    return p
 
 
 def plain(obj):

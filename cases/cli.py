@@ -1,8 +1,9 @@
 """The `brittle` command line: one subcommand per case module.
 
-Each case module exposes `add_parser(subparsers)` that registers its subcommand
-and sets `func` to a callable taking the parsed arguments and returning a dict;
-with --json that dict is printed as the last line of stdout.
+Each case module exposes `add_parser(subparsers)` that registers its subcommand (ucs
+also `ucs-report`) through cases.contract.command, which sets `func`, a callable taking
+the parsed arguments and returning a dict; with --json that dict is printed as the
+last line of stdout.
 """
 from __future__ import annotations
 
@@ -19,11 +20,13 @@ SUBCOMMANDS = {
     "reference": "brittle.cases.reference",
     "bench": "brittle.cases.bench",
     "calibrate": "brittle.cases.calibrate",
-    "ucs": "brittle.cases.ucs",
+    "ucs": "brittle.cases.ucs",  # and ucs-report
     "run": "brittle.cases.run_scene",
     "gf": "brittle.cases.gf",
     "study": "brittle.cases.study",
     "envelope": "brittle.cases.envelope",
+    "size-objectivity": "brittle.cases.size_objectivity",
+    "conditions": "brittle.cases.conditions",
 }
 
 

@@ -1,36 +1,25 @@
-"""The five calibration conditions as case scripts, one at a time.
+"""`brittle conditions N`: one of the five calibration conditions alone.
 
-    python -m cases.conditions N [brittle calibrate options]
-
-runs condition N (1 ... 5, calibration.conditions) alone: its packings, the FE
-reference, the fits over its runs, the corrected check and the two-parameter demo;
-the same as `brittle calibrate --conditions N --no-heldout --out
-results/calibrate/condition_N` (held-out packings belong to the full study). Other
-options pass through (a later --out wins).
+Runs condition N (1 ... 5, brittle.calibration.conditions): its packings, the FE
+reference, the fits over its runs, the corrected check and the two-parameter demo; the
+same as `brittle calibrate --conditions N --no-heldout --out results/calibrate/condition_N`
+(held-out packings belong to the full study). The other options are calibrate's.
 """
 from __future__ import annotations
 
-import sys
-
-from brittle.checks import InputError
-from brittle.calibration.conditions import parse_conditions
-from brittle.cases import cli
+from brittle.calibration.conditions import CONDITIONS
+from brittle.cases import calibrate
+from brittle.cases.contract import command
 
 
-def main(argv=None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    try:
-        chosen = parse_conditions(argv[0] if argv else "")
-        if len(chosen) != 1:
-            raise InputError(f"condition={argv[0]!r}: give one condition number (1 ... 5); "
-                             "for several use `brittle calibrate --conditions`")
-    except InputError as exc:
-        print(f"usage: python -m cases.conditions N [options]\nerror: {exc}", file=sys.stderr)
-        return 2
-    n = chosen[0]
-    return cli.main(["calibrate", "--conditions", str(n), "--no-heldout", "--out", f"results/calibrate/condition_{n}",
-                     *argv[1:]])
+def add_parser(sub):
+    p = command(sub, "conditions", run, sweep=True, out="", help="one calibration condition alone")
+    p.add_argument("condition", type=int, choices=CONDITIONS, help="the condition, 1 ... 5")
+    calibrate.add_options(p)
+    return p
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+def run(args) -> dict:
+    args.conditions, args.heldout = str(args.condition), False
+    args.out = args.out or f"results/calibrate/condition_{args.condition}"
+    return calibrate.run(args)

@@ -20,6 +20,7 @@ Trials: --trials, or --gf-range LO HI with --n-trials geometric values; by defau
 scouting run at G_ref = 50 J/m^2. The root is run once more: residual_work = W_c - W_e.
 Writes under --out: experiment.csv, trials.csv, curves.csv, gf.png, gf.json.
 """
+
 from __future__ import annotations
 
 import sys
@@ -32,55 +33,25 @@ import numpy as np
 
 from brittle import checks
 from brittle.atomic import write_json
-from brittle.calibration.gf import (Curve, Loading, back_analysis, check_curve,
-                            geometric_trials, read_curve, trial_work)
-from brittle.cases.figures import finish
-from brittle.cases.size_objectivity import MATERIAL, Specimen, notched_tension, to_separation
+from brittle.calibration.gf import Curve, geometric_trials, read_curve
+from brittle.cases.contract import command
 from brittle.coupling.output import write_csv
-
-BOND_MODELS = ("softening", "correction")
-SCENE = {"radius": 20e-3, "width": 2.5, "height": 0.25, "notch": 0.2, "velocity": 0.01, "copies": 128}
-TRIAL_SEED, EXPERIMENT_SEED = 1, 2
-G_REF = 50.0
-
-
-def scene(gf, *, radius, model, specimen, seed):
-    """Scene factory: (Simulation, pulled particles) for a trial G_f."""
-    return notched_tension(radius, model, gf=gf, specimen=specimen, seed=seed)
-
-
-def synthetic_experiment(factory, gf: float, velocity: float, samples_per_wf: float = 1000 / 12):
-    """The synthetic test: factory(gf) loaded to complete separation (else to the size
-    study's run limit: cases.size_objectivity.to_separation), samples_per_wf samples a w_f."""
-    sim, loaded = factory(gf)
-    run = to_separation(sim, loaded, velocity, 2.0 * gf / MATERIAL.tensile_strength, samples_per_wf)
-    return check_curve(run["displacement"], run["force"], "synthetic experiment")
-
-
-def back_analyse(curve: Curve, factory, velocity: float, trials=None, *, degree=1, workers=2, n_trials=5):
-    """Steps 3-9 for a curve and a factory; trials default to n_trials over 0.5 ... 2 x a
-    scouted G0."""
-    loading = Loading(velocity, float(curve.displacement[-1]), samples=1000)
-    d_range = (float(curve.displacement[0]), float(curve.displacement[-1]))
-    runner = partial(trial_work, factory, loading, d_range)
-    w_e = curve.work()
-    if not w_e > 0:
-        raise checks.InputError(f"experiment: W_e={w_e!r} J/m over the curve's range {d_range}; allowed: > 0 "
-                                "(the specimen is pulled: a positive force along the displacement)")
-    scout = None
-    if trials is None:
-        scout = runner(G_REF)
-        if scout["work"] <= 0:
-            raise checks.InputError(f"experiment: the scouting run at G_f = {G_REF:g} did no work over the "
-                                    f"curve's range {d_range}; give --trials or --gf-range")
-        trials = geometric_trials(G_REF * w_e / scout["work"], n=n_trials)
-    res = back_analysis(runner, trials, w_e, degree=degree, workers=workers, verify=True)
-    res["scout"] = scout
-    return res
+from brittle.lab.figures import finish
+from brittle.lab.fracture_energy import (
+    BOND_MODELS,
+    EXPERIMENT_SEED,
+    G_REF,
+    SCENE,
+    TRIAL_SEED,
+    back_analyse,
+    scene,
+    synthetic_experiment,
+)
+from brittle.lab.specimens import Specimen
 
 
 def add_parser(sub):
-    p = sub.add_parser("gf", help="back-analysis of the fracture energy G_f", description=__doc__.splitlines()[0])
+    p = command(sub, "gf", run, sweep=True, help="back-analysis of the fracture energy G_f", description=__doc__.splitlines()[0])
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--experiment", help="CSV of displacement (m), force (N per m of thickness)")
     src.add_argument("--synthetic-gf", type=float, help="make the experiment by a run with this G_f (J/m^2)")
@@ -102,10 +73,6 @@ def add_parser(sub):
     p.add_argument("--seed", type=int, default=TRIAL_SEED, help="packing seed of the trials (default %(default)s)")
     p.add_argument("--experiment-seed", type=int, default=EXPERIMENT_SEED,
                    help="packing seed of the synthetic experiment (default %(default)s)")
-    p.add_argument("--workers", type=int, default=2, help="parallel trial runs (default %(default)s)")
-    p.add_argument("--out", default="results/gf", help="output folder (default %(default)s)")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON line on stdout")
-    p.set_defaults(func=run)
     return p
 
 
@@ -162,7 +129,8 @@ def run(args) -> dict:
         print(f"gf: synthetic experiment, G_f = {synthetic:g} J/m^2 on seed {args.experiment_seed}", file=sys.stderr)
         curve = synthetic_experiment(partial(scene, seed=args.experiment_seed, **common), synthetic, velocity)
     res = back_analyse(curve, partial(scene, seed=args.seed, **common), velocity, trials,
-                       degree=1 if args.fit == "linear" else 2, workers=args.workers, n_trials=args.n_trials)
+                       degree=1 if args.fit == "linear" else 2, workers=args.workers, scheduler=args.scheduler,
+                       n_trials=args.n_trials)
     fit = res["fit"]
     out = Path(args.out)
     keys = ("gf", "work", "f", "peak_force", "curve_work", "residual_fraction")

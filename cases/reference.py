@@ -10,11 +10,12 @@ import time
 from pathlib import Path
 
 from brittle.atomic import write_json, write_mesh
+from brittle.cases.contract import command
 from brittle.fem.reference import DEFAULT_ELEMENTS, INTERFACES, solve_reference
 
 
 def add_parser(subparsers):
-    p = subparsers.add_parser("reference", help="FE strain energy of the calibration specimen",
+    p = command(subparsers, "reference", run, help="FE strain energy of the calibration specimen",
                               description=__doc__.splitlines()[0])
     p.add_argument("--elements", type=int, default=DEFAULT_ELEMENTS,
                    help="target number of specimen triangles, reached within 0.5%% (default %(default)s)")
@@ -27,9 +28,6 @@ def add_parser(subparsers):
     p.add_argument("--E", dest="E", type=float, default=30e9, help="specimen Young's modulus, Pa (default %(default)g)")
     p.add_argument("--nu", type=float, default=0.3, help="specimen Poisson ratio (default %(default)g)")
     p.add_argument("--plane-stress", action="store_true", help="plane stress instead of plane strain")
-    p.add_argument("--out", default="results/reference", help="output folder (default %(default)s)")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON line on stdout")
-    p.set_defaults(func=run)
     return p
 
 

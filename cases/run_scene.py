@@ -17,18 +17,16 @@ from tqdm import tqdm
 
 from brittle import checks
 from brittle.atomic import write_json
+from brittle.cases.contract import command
 from brittle.coupling.output import VtkSeries, write_csv
 from brittle.coupling.scene_file import scene_from_file
 
 
 def add_parser(sub):
-    p = sub.add_parser("run", help="run a scene file (TOML)", description=__doc__.splitlines()[0])
+    p = command(sub, "run", run, help="run a scene file (TOML)", description=__doc__.splitlines()[0])
     p.add_argument("scene", help="scene file (TOML)")
-    p.add_argument("--out", default="results/run")
     p.add_argument("--checkpoint-every", type=int, default=0, help="dynamic: records between checkpoints")
     p.add_argument("--resume", help="dynamic: continue from this checkpoint (.npz)")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=run)
 
 
 def _plain(d):

@@ -15,6 +15,8 @@ from pathlib import Path
 
 from brittle import checks
 from brittle.atomic import write_json, write_text
+from brittle.cases.contract import command
+from brittle.lab.paper import PAPER
 
 # the knobs that cost time, per fidelity: subcommand arguments of each part
 FIDELITY = {
@@ -38,21 +40,12 @@ FIDELITY = {
     },
 }
 PARTS = ("reference", "calibrate", "ucs", "gf")
-PAPER = {"reference": {"specimen_elements": 91612, "energy": 0.151},
-         "calibrate": {"runs": 36, "fit_a": 9.13, "fit_b": -2.55, "fit_r2": 0.967, "coordination_at_alpha_1": 5.0,
-                       "max_error_uncorrected": 0.10},
-         "ucs": {"particles": 13097, "youngs_modulus": 30e9, "poisson_ratio": 0.22, "fracture_degree": 0.042,
-                 "crack_angle_deg": 64.0, "report_strain": 258e-6, "penetration": [1.53, 1.69],
-                 "angle_to_mohr_coulomb_deg": 4.0}}
 
 
 def add_parser(sub):
-    p = sub.add_parser("study", help="the paper end to end in one report", description=__doc__.splitlines()[0])
+    p = command(sub, "study", run, help="the paper end to end in one report", description=__doc__.splitlines()[0])
     p.add_argument("--fidelity", choices=tuple(FIDELITY), default="balanced", help="default %(default)s")
     p.add_argument("--parts", default=",".join(PARTS), help="comma-separated subset of " + ",".join(PARTS))
-    p.add_argument("--out", default="results/study")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=run)
 
 
 def run_part(part: str, args: list, out: Path) -> dict:

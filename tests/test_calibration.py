@@ -4,11 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from brittle.checks import InputError
 from brittle.calibration import fits
 from brittle.calibration.conditions import condition_specs, heldout_specs, parse_conditions, sweep_specs
 from brittle.calibration.elastic import two_parameter
 from brittle.calibration.energy import ReferenceCache, calibration_setup, load_bearing, reference_key, solve_scene
+from brittle.checks import InputError
 from brittle.coupling.platens import PlatenSpec
 from brittle.coupling.scene import Pressure, Scene
 from brittle.dem.material import Material

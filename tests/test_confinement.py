@@ -18,7 +18,7 @@ from brittle.dem.packing import hex_lattice
 def test_side_faces_carry_the_pressure_over_the_height():
     """Each face's bonded discs carry p H t inward in x (H: the discs' height), shared by
     diameter; nothing in y; no net force."""
-    from brittle.cases.ucs import ucs_pack
+    from brittle.lab.specimens import ucs_pack
 
     p = ucs_pack(600, seed=3)
     mat = Material(E=30e9, nu=0.2, thickness=0.01)
@@ -88,7 +88,8 @@ def test_confined_steel_platen_run_measures_its_last_step_and_closes_the_ledger(
     """With FE steel platens (the coupled loop) and a confinement: after a call, the
     particles' and the platens' unbalanced force are those of the call's last step (free
     and loaded DOFs, ramped loads), and the energy ledger closes."""
-    from brittle.cases.ucs import UCS_MATERIAL, build, ucs_pack
+    from brittle.lab.compression import build
+    from brittle.lab.specimens import UCS_MATERIAL, ucs_pack
 
     run = build(ucs_pack(300), UCS_MATERIAL, platens="steel", strain_rate=0.4, confinement=1e6)
     sim, pl = run.dem, run.pl
@@ -120,7 +121,8 @@ def test_confinement_from_a_scene_file(tmp_path):
 
 
 def test_top_held_refuses_a_confinement():
-    from brittle.cases.ucs import UCS_MATERIAL, build, ucs_pack
+    from brittle.lab.compression import build
+    from brittle.lab.specimens import UCS_MATERIAL, ucs_pack
 
     with pytest.raises(InputError, match="top='held' with confinement"):
         build(ucs_pack(200), UCS_MATERIAL, top="held", confinement=1e6)
@@ -130,7 +132,7 @@ def test_top_held_refuses_a_confinement():
 def test_mohr_coulomb_fit_recovers_an_exact_envelope(phi, c):
     """sigma_1 = 2 c cos(phi)/(1 - sin(phi)) + sigma_3 (1 + sin(phi))/(1 - sin(phi)) gives back phi, c
     and the band angle 45 + phi/2, with zero standard errors."""
-    from brittle.cases.envelope import mohr_coulomb_fit
+    from brittle.lab.envelope import mohr_coulomb_fit
 
     sp = math.sin(math.radians(phi))
     s3 = np.array([0.0, 1e6, 2e6, 4e6])
@@ -152,7 +154,7 @@ def test_mohr_coulomb_fit_standard_errors_of_scattered_peaks():
     """On scattered peaks: the least-squares line and its standard errors,
     se(N)^2 = s^2 / sum (x - mean x)^2, se(sigma_c)^2 = s^2 (1/n + mean(x)^2 / sum (x - mean x)^2),
     s^2 = residual sum of squares / (n - 2)."""
-    from brittle.cases.envelope import mohr_coulomb_fit
+    from brittle.lab.envelope import mohr_coulomb_fit
 
     x = np.array([0.0, 0.0, 1e6, 1e6, 2e6, 4e6, 4e6])
     y = 6e6 + 3.0 * x + np.array([1.0, -2.0, 0.5, 1.5, -1.0, 2.0, -2.0]) * 1e5
@@ -173,8 +175,8 @@ def test_envelope_runs_and_fits_every_packing(tmp_path):
     bit the uniaxial run, the pooled and per-seed fits of the rows, outputs written."""
     import json
 
-    from brittle.cases.envelope import envelope, mohr_coulomb_fit
-    from brittle.cases.ucs import run_ucs
+    from brittle.lab.compression import run_ucs
+    from brittle.lab.envelope import envelope, mohr_coulomb_fit
 
     kw = dict(particles=300, strain_rate=0.4, records=200)
     res = envelope([1, 2], [0.0, 2e6], out=tmp_path, **kw)

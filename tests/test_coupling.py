@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from brittle.coupling.platens import PlatenSpec
-from brittle.dem import static
-from brittle.dem.measure import affine_strain, hex_interior_window
 from brittle.coupling.scene import Pressure, Scene, Velocity, calibration_scene
+from brittle.dem import static
 from brittle.dem.material import Material
+from brittle.dem.measure import affine_strain, hex_interior_window
 from brittle.dem.packing import Packing, hex_lattice, random_packing
 
 SIZE = 0.01

@@ -5,8 +5,8 @@ import meshio
 import numpy as np
 import pytest
 
-from brittle.checks import InputError
 from brittle.cases.cli import main
+from brittle.checks import InputError
 from brittle.fem.elasticity import edge_pressure_forces
 from brittle.fem.reference import analytic_energy, solve_reference
 

@@ -5,11 +5,11 @@ from functools import partial
 import numpy as np
 import pytest
 
-from brittle.checks import InputError
 from brittle.calibration.gf import back_analysis, check_curve, fit_root, read_curve, sign_change
 from brittle.cases import cli
-from brittle.cases.gf import back_analyse, scene, synthetic_experiment
-from brittle.cases.size_objectivity import Specimen
+from brittle.checks import InputError
+from brittle.lab.fracture_energy import back_analyse, scene, synthetic_experiment
+from brittle.lab.specimens import Specimen
 
 TRIALS = [20.0, 35.0, 50.0, 80.0, 120.0]
 
@@ -146,7 +146,7 @@ def test_synthetic_back_analysis_on_the_same_packing_recovers_gf():
 
 
 def test_curve_without_positive_work_is_refused_before_any_run():
-    from brittle.cases.gf import back_analyse
+    from brittle.lab.fracture_energy import back_analyse
 
     d = np.linspace(0.0, 1e-4, 20)
     curve = check_curve(d, np.where(d < 2e-5, 1.0, -5.0))  # F > 0 somewhere, but W_e < 0
@@ -155,7 +155,7 @@ def test_curve_without_positive_work_is_refused_before_any_run():
 
 
 def test_double_notches_must_leave_a_ligament():
-    from brittle.cases.size_objectivity import Specimen
+    from brittle.lab.specimens import Specimen
 
     with pytest.raises(InputError, match=r"notch=0.5 is outside the allowed range \[0, 0.5\)"):
         Specimen(notch=0.5)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from brittle.cases import fracture_plots
 from brittle.dem import indices
 from brittle.dem.bonds import Bonds
+from brittle.lab import figures as fracture_plots
 
 D = 5e-4        # particle diameter [m]
 BOX = (0.0, 0.0, 0.05, 0.1)  # the paper's 5 cm x 10 cm specimen

@@ -11,7 +11,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = """
 import hashlib, json
-from brittle.cases.ucs import run_ucs
+from brittle.lab.compression import run_ucs
 from brittle.dem import kernels as kr
 r = run_ucs(particles=300, strain_rate=0.4, records=100, progress=False)
 print(json.dumps({"peak": r["peak_stress"].hex(), "breaks": r["n_breaks"], "steps": r["steps"],

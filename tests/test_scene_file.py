@@ -3,8 +3,8 @@ import json
 
 import pytest
 
-from brittle.checks import InputError
 from brittle.cases.cli import main
+from brittle.checks import InputError
 from brittle.coupling.scene_file import read, scene_from_file
 
 GOOD = """

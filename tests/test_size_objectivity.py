@@ -4,9 +4,9 @@ per separated bond, and the correction paying its bank where the specimen stores
 import numpy as np
 import pytest
 
-from brittle.cases.size_objectivity import (MATERIAL, Specimen, disconnected, measure, notch_bonds, notched_tension,
-                                    separation)
 from brittle.dem.bonds import Bonds
+from brittle.lab.size_objectivity import disconnected, measure, separation
+from brittle.lab.specimens import MATERIAL, Specimen, notch_bonds, notched_tension
 
 
 def test_notch_cuts_only_bonds_crossing_the_line_left_of_its_tip():
@@ -96,8 +96,8 @@ def test_correction_pays_its_bank_when_the_specimen_stores_enough():
 def test_default_scenes_are_in_the_localised_regime():
     """l_ch = E G_f / sigma_t^2 above the coarsest radius (bonds can soften) and well below
     the ligament (the crack localises), for the size study and for `brittle gf`'s trials."""
-    from brittle.cases.gf import SCENE
-    from brittle.cases.size_objectivity import RADII
+    from brittle.lab.fracture_energy import SCENE
+    from brittle.lab.size_objectivity import RADII
 
     def lch(gf):
         return MATERIAL.E * gf / MATERIAL.tensile_strength**2

@@ -1,6 +1,7 @@
 """brittle study's report: a failed part is reported as failed, the other parts as tables
 beside the paper's values (cases.study.report)."""
-from brittle.cases.study import PAPER, report
+from brittle.cases.study import report
+from brittle.lab.paper import PAPER
 
 
 def test_report_lists_a_failed_part_and_keeps_the_others():

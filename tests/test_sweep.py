@@ -3,13 +3,13 @@ import json
 
 import pytest
 
-from brittle.checks import InputError
 from brittle.calibration.conditions import HELDOUT, PackingSpec
 from brittle.calibration.energy import ReferenceCache
 from brittle.calibration.study import Options, run_study
-from brittle.sweep import executor, run_tasks
 from brittle.cases import cli
+from brittle.checks import InputError
 from brittle.dem.packing import radius_for_area_fraction
+from brittle.sweep import executor, run_tasks
 
 W = 0.1
 

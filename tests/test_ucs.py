@@ -2,7 +2,7 @@
 crack that cuts the specimen; the summary carries what docs/results.md reports."""
 import pytest
 
-from brittle.cases.ucs import run_ucs
+from brittle.lab.compression import run_ucs
 
 
 @pytest.mark.parametrize("top", ["free", "held"])
@@ -28,7 +28,8 @@ def test_small_ucs_reports_p1_after_the_peak(top):
 
 def test_top_held_needs_the_particle_supports():
     from brittle.checks import InputError
-    from brittle.cases.ucs import UCS_MATERIAL, build, ucs_pack
+    from brittle.lab.compression import build
+    from brittle.lab.specimens import UCS_MATERIAL, ucs_pack
 
     with pytest.raises(InputError, match="top='held'.*platens='none'"):
         build(ucs_pack(200), UCS_MATERIAL, platens="steel", top="held")
@@ -50,7 +51,7 @@ def test_cli_refuses_platen_friction_without_platens(tmp_path, capsys):
 
 
 def test_analyse_bisects_p1_to_the_break(tmp_path):
-    from brittle.cases.ucs import analyse
+    from brittle.lab.compression import analyse
 
     r = run_ucs(particles=400, strain_rate=0.4, progress=False, out=tmp_path, frames=1)
     a = analyse(tmp_path, widths=(2,))
@@ -68,7 +69,8 @@ def test_hold_stops_the_top_until_calm_and_resumes(platens):
     loading resumes at the velocity it had; nothing to hold without new breaks."""
     import numpy as np
 
-    from brittle.cases.ucs import UCS_MATERIAL, Probe, build, hold_until_calm, ucs_pack, wave_transit_steps
+    from brittle.lab.compression import Probe, build, hold_until_calm, wave_transit_steps
+    from brittle.lab.specimens import UCS_MATERIAL, ucs_pack
 
     pack = ucs_pack(400)
     run = build(pack, UCS_MATERIAL, platens=platens, strain_rate=0.4)
@@ -97,7 +99,7 @@ def test_ensemble_statistics_and_rate_check_over_seeds(tmp_path):
     import numpy as np
 
     from brittle.checks import InputError
-    from brittle.cases.ucs import _over_packings_line, ensemble, over_packings
+    from brittle.lab.ensembles import ensemble, over_packings, over_packings_line
 
     kw = dict(particles=300, strain_rate=0.4, records=200)
     e = ensemble([1, 2], check_rate=True, out=tmp_path, **kw)
@@ -121,8 +123,8 @@ def test_ensemble_statistics_and_rate_check_over_seeds(tmp_path):
     assert json.loads((tmp_path / "ensemble.json").read_text())["seeds"] == [1, 2]
     md = (tmp_path / "ensemble.md").read_text()
     assert (tmp_path / "seed_1" / "ucs.json").exists() and md.count("\n") == 12
-    assert md.endswith(_over_packings_line("Band", e["band_over_packings"]) + "\n"
-                       + _over_packings_line("Direction", e["direction_over_packings"]) + "\n")
+    assert md.endswith(over_packings_line("Band", e["band_over_packings"]) + "\n"
+                       + over_packings_line("Direction", e["direction_over_packings"]) + "\n")
     # the VTK series has a frame at the report point P1 and at the last record
     import re
 
@@ -138,7 +140,7 @@ def test_an_angle_over_packings_averages_each_packing_then_the_packings():
     """over_packings: per packing the mean of its replicas' angles to the horizontal
     (a band at 108.5 deg is 71.5 deg to it), runs without P1 or without the angle left out;
     over packings the mean of the means, its standard error and its distance to theta."""
-    from brittle.cases.ucs import over_packings
+    from brittle.lab.ensembles import over_packings
 
     def row(angle, p1=2e-4):
         return {"band_angle_deg": angle, "report_strain": p1}
@@ -161,11 +163,11 @@ def test_the_ensemble_groups_the_replicas_of_each_packing(tmp_path, monkeypatch)
     made up here, so that the answer is known: seed 5 at 108.5 and 113 deg, seed 7 at 66
     and 75 deg, i.e. 69.25 and 70.5 deg to the horizontal), theta from the runs, and
     ensemble.md ends with their lines."""
-    import brittle.cases.ucs as ucs
+    import brittle.lab.ensembles as ucs
 
     band = {(5, 0): 108.5, (5, 1): 113.0, (7, 0): 66.0, (7, 1): 75.0}
 
-    def fake(func, cases, workers, weights, desc):
+    def fake(func, cases, workers, scheduler, weights, desc):
         return [{"seed": c["seed"], "replica": c["replica"], "safety": c["safety"], "stiffness": "energy",
                  "peak_stress": 6e6 + c["replica"], "strain_at_peak": 2e-4, "report_strain": 2.1e-4,
                  "fracture_degree": 0.05, "band_angle_deg": band[c["seed"], c["replica"]],
@@ -196,7 +198,7 @@ def test_replicas_sample_one_packing_at_time_steps_a_user_can_type(tmp_path):
     import numpy as np
 
     from brittle.checks import InputError
-    from brittle.cases.ucs import ensemble, replica_safety
+    from brittle.lab.ensembles import ensemble, replica_safety
 
     assert [replica_safety(0.8, k) for k in range(4)] == [0.8, 0.7996, 0.7992, 0.7988]
     kw = dict(particles=300, strain_rate=0.4, records=200)
@@ -224,7 +226,8 @@ def test_two_parameter_stiffness_sets_the_poisson_ratio():
     import dataclasses
 
     from brittle.checks import InputError
-    from brittle.cases.ucs import UCS_MATERIAL, stiffness_factors, ucs_pack
+    from brittle.lab.compression import stiffness_factors
+    from brittle.lab.specimens import UCS_MATERIAL, ucs_pack
 
     r = run_ucs(particles=1500, strain_rate=0.4, progress=False, stiffness="two-parameter")
     assert r["stiffness"] == "two-parameter" and 0.0 < r["shear_calibration"] < 1.0

@@ -17,13 +17,12 @@ import sys
 import time
 from pathlib import Path
 
-
 from brittle.atomic import save_figure, write_json, write_text
-from brittle.cases.ucs import run_ucs
 from brittle.coupling.platens import PlatenSpec
 from brittle.coupling.scene import Pressure, calibration_scene
 from brittle.dem import indices
 from brittle.dem.packing import random_packing
+from brittle.lab.compression import run_ucs
 
 UCS_BASE = {"particles": 3000, "strain_rate": 0.05, "safety": 0.5, "skin_factor": 0.1, "records": 960}
 PRESETS = {"fast": {"strain_rate": 0.4, "safety": 0.8, "records": 120, "skin_factor": 0.3},
@@ -36,7 +35,7 @@ CAL_KNOBS = {"tol": [1e-4, 1e-5, 1e-6], "model": ["rigid"]}
 
 
 def _ucs(cfg):
-    from brittle.cases.ucs import UCS_RMAX, UCS_RMIN
+    from brittle.lab.specimens import UCS_RMAX, UCS_RMIN
     skin = cfg["skin_factor"] * 0.5 * (UCS_RMIN + UCS_RMAX)
     t0 = time.perf_counter()
     r = run_ucs(particles=cfg["particles"], strain_rate=cfg["strain_rate"], safety=cfg["safety"], skin=skin,

@@ -11,6 +11,7 @@ from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
 
 from brittle import atomic, checks
+from brittle.atomic import save_figure
 from brittle.dem import indices
 from brittle.dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE
 
@@ -109,3 +110,13 @@ def stress_strain_degree(path, strain, stress, degree, *, tensile=None, shear=No
         ax.set_title(title, fontsize=9)
     fig.tight_layout()
     return atomic.save_figure(fig, path, dpi=dpi)
+
+
+def finish(fig, axes, path, dpi=150):
+    """Legend (small type) and grid on every axis of `axes`, tight layout, atomic write
+    (brittle.atomic.save_figure); returns the Path written."""
+    for ax in axes:
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return save_figure(fig, path, dpi=dpi)

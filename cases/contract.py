@@ -1,0 +1,37 @@
+"""The command contract every `brittle` subcommand shares.
+
+Each subcommand is registered by `command(sub, name, ...)`, which adds the shared
+options: --out (its output folder, default results/<name>), --json (print the result as
+one JSON object on the last line of stdout) and, for commands that run several
+independent runs, --workers (local processes, default: the cores this process may use)
+and --scheduler (a dask.distributed scheduler address instead). The subcommand's `func`
+takes the parsed arguments and returns a dict (cases.cli prints it with --json).
+"""
+from __future__ import annotations
+
+import argparse
+
+from brittle.sweep import default_workers
+
+
+def _options(out: str, sweep: bool) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(add_help=False)
+    g = p.add_argument_group("shared options")
+    g.add_argument("--out", default=out, help="output folder (default %(default)s)")
+    g.add_argument("--json", action="store_true", help="print the result as one JSON line on stdout")
+    if sweep:
+        g.add_argument("--workers", type=int, default=default_workers(),
+                       help="local worker processes for the independent runs (default: the cores this process "
+                            "may use, %(default)s)")
+        g.add_argument("--scheduler", default=None,
+                       help="dask.distributed scheduler address (tcp://host:port) instead of local processes")
+    return p
+
+
+def command(sub, name: str, func, *, help: str, description: str | None = None, sweep: bool = False,
+            out: str | None = None) -> argparse.ArgumentParser:
+    """Register subcommand `name` (calling func(args)) with the shared options."""
+    p = sub.add_parser(name, help=help, description=description or help,
+                       parents=[_options(out or f"results/{name}", sweep)])
+    p.set_defaults(func=func)
+    return p
