@@ -41,49 +41,41 @@ from numba import njit  # noqa: E402
 
 from brittle.cases.bench import loaded_scene  # noqa: E402
 from brittle.dem import kernels as kr  # noqa: E402
+from brittle.dem.layout import Controls  # noqa: E402
 from brittle.lab.specimens import UCS_PARTICLES, ucs_pack  # noqa: E402
 
 
 # ----- compiled loops around single kernels (no Python dispatch inside the timing) -----
 @njit(cache=True)
-def _loop_pair_step(n, step, dt, P, B, C, FR, mu, EV, ledger, diag):
+def _loop_pair_step(n, step, ctrl, P, B, C, FR, EV, ledger, diag):
     k0 = 0
     for s in range(n):
-        k0 = kr.pair_step(step + s, dt, P, B, C, FR, mu, EV, ledger, diag, s == n - 1)
+        k0 = kr.pair_step(step + s, ctrl, P, B, C, FR, EV, ledger, diag, s == n - 1)
     return k0
 
 
 @njit(cache=True)
-def _loop_bonds(n, step, dt, P, B, FR, mu, EV, ledger, diag):
-    q, v, f, fr, m = P
-    bi, bj, L0, ratio, area, kn, ks, us, state, f_t, f_c, tan_phi, w, gf = B
-    ev_int, ev_flt, ev_count = EV
+def _loop_bonds(n, step, ctrl, P, B, FR, EV, ledger, diag):
     for s in range(n):
-        kr.bond_forces(q, v, f, fr, bi, bj, L0, ratio, area, kn, ks, us, state, f_t, f_c, tan_phi,
-                       w, gf, FR[0], mu, dt, step + s, s == n - 1, ev_int, ev_flt, ev_count, ledger, diag)
+        kr.bond_forces(P, B, FR.model, ctrl.mu, ctrl.dt, step + s, s == n - 1, EV, ledger, diag)
 
 
 @njit(cache=True)
-def _loop_contacts(n, dt, P, C, mu, ledger, diag):
-    q, v, f, fr, m = P
-    ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us = C
+def _loop_contacts(n, ctrl, P, C, ledger, diag):
     for s in range(n):
-        kr.contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, s == n - 1, ledger, diag)
+        kr.contact_forces(P, C, ctrl.mu, ctrl.dt, s == n - 1, ledger, diag)
 
 
 @njit(cache=True)
-def _loop_update(n, k0, dt, P, BC, B, FR, EV, ledger, diag):
+def _loop_update(n, k0, ctrl, P, BC, B, FR, EV, ledger, diag):
     for s in range(n):
-        kr.update_step(k0, 1.0, dt, P, BC, 0.0, 0.0, 0.0, 0.0, B, FR, EV, ledger, diag, s == n - 1)
+        kr.update_step(k0, 1.0, ctrl, P, BC, B, FR, EV, ledger, diag, s == n - 1)
 
 
 @njit(cache=True)
-def _loop_integrate(n, dt, P, BC, ledger, diag):
-    q, v, f, fr, m = P
-    free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
+def _loop_integrate(n, ctrl, P, BC, ledger, diag):
     for s in range(n):
-        kr.integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
-                     0.0, 0.0, 1.0, dt, 0.0, 0.0, ledger, diag, s == n - 1)
+        kr.integrate(P, BC, 0.0, 0.0, 1.0, ctrl.dt, 0.0, 0.0, ledger, diag, s == n - 1)
 
 
 @njit(cache=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"}, error_model="numpy")
@@ -129,7 +121,8 @@ def _against_target(rate: float, target: float = 1e8) -> str:
 
 
 def _copy(t):
-    return tuple(a.copy() if isinstance(a, np.ndarray) else a for a in t)
+    """The bundle t with copies of its arrays."""
+    return type(t)(*(a.copy() if isinstance(a, np.ndarray) else a for a in t))
 
 
 def _interleaved(parts: dict, rounds: int = 5) -> dict:
@@ -155,6 +148,8 @@ def _interleaved(parts: dict, rounds: int = 5) -> dict:
 def profile(sim, steps: int, rounds: int = 5) -> dict:
     """Seconds per step of each kernel, on fresh copies of the simulation's arrays."""
     dt, mu, step = sim.dt, sim.material.mu, sim.step_count
+    # the single-kernel loops run undamped, without gravity or a ramp, as the bench scene
+    ctrl = Controls(dt, 0, 0.0, 0.0, 0.0, 0.0, mu, np.inf, np.inf)
     k0 = int(sim.ev_count[0])
 
     def arrays():
@@ -164,8 +159,8 @@ def profile(sim, steps: int, rounds: int = 5) -> dict:
     def lean(check):
         def make():
             P, BC, B, C, FR, EV, ledger, diag = arrays()
-            bi, bj, L0, ratio, area, kn, ks, us, state, f_t, f_c, tan_phi = B[:12]
-            return (steps, P[0], P[1], P[2], bi, bj, L0, ratio, kn, ks, us, dt, check, f_t, f_c, tan_phi)
+            return (steps, P.q, P.v, P.f, B.i, B.j, B.L0, B.ratio, B.kn, B.ks, B.us, dt, check, B.f_t, B.f_c,
+                    B.tan_phi)
         return make
 
     def twin():
@@ -183,17 +178,16 @@ def profile(sim, steps: int, rounds: int = 5) -> dict:
         return lambda: pick(*arrays())
 
     parts = {
-        "pair_step": (_loop_pair_step, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, step, dt, P, B, C, FR,
-                                                                                         mu, EV, L, D))),
-        "bond_forces": (_loop_bonds, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, step, dt, P, B, FR, mu,
-                                                                                       EV, L, D))),
+        "pair_step": (_loop_pair_step, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, step, ctrl, P, B, C, FR,
+                                                                                         EV, L, D))),
+        "bond_forces": (_loop_bonds, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, step, ctrl, P, B, FR, EV,
+                                                                                       L, D))),
         "lean_bonds": (_lean_bonds, lean(False)),
         "lean_bonds_checked": (_lean_bonds, lean(True)),
-        "contact_forces": (_loop_contacts, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, dt, P, C, mu, L,
-                                                                                             D))),
-        "update_step": (_loop_update, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, k0, dt, P, BC, B, FR,
+        "contact_forces": (_loop_contacts, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, ctrl, P, C, L, D))),
+        "update_step": (_loop_update, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, k0, ctrl, P, BC, B, FR,
                                                                                         EV, L, D))),
-        "integrate": (_loop_integrate, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, dt, P, BC, L, D))),
+        "integrate": (_loop_integrate, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, ctrl, P, BC, L, D))),
         "advance": (lambda t: t.advance(steps), twin),
         "rebuild_contacts_once": (lambda t: t.rebuild_contacts(), rebuild),
     }

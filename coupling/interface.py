@@ -14,6 +14,8 @@ on the nodes -(1-s) F and -s F (linear shape functions: consistent nodal forces)
 """
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
 
@@ -23,6 +25,10 @@ KINDS = ("frictionless", "frictional", "bonded")
 FRICTIONLESS, FRICTIONAL, BONDED = range(3)
 # slots of the interface ledger
 U_IFACE, D_IFACE, SUM_IFACE_FORCE = range(3)
+# the interface contacts as the kernel takes them: the platens' faces (node ranges, normal
+# signs, reference node positions, owning DOF node) and per contact its disc, face,
+# installation gap, shear displacement, stiffnesses and kind
+Interface = namedtuple("Interface", "face_start face_sign fX0 fowner p face g0 us kn ks kind")
 
 
 @njit(inline="always", **FAST)
@@ -62,10 +68,12 @@ def locate(x, y, lo, hi, sign, fX0, fowner, pq, pq0):
 
 
 @njit(**FAST)
-def interface_forces(q, v, f, r, pq, pq0, pv, pf, face_start, face_sign, fX0, fowner,
-                     cp, cf, g0, us, kn, ks, kinds, mu, dt, out):
-    """Add interface forces to the discs (f) and the platen DOFs (pf); kinds: per contact;
-    out = [stored energy, dissipated by friction (accumulated), sum of |Fn| + |Fs|]."""
+def interface_forces(q, v, f, r, pq, pq0, pv, pf, I, mu, dt, out):
+    """Add the forces of the interface contacts I (Interface) to the discs (f) and the
+    platen DOFs (pf); out = [stored energy, dissipated by friction (accumulated), sum of
+    |Fn| + |Fs|]."""
+    face_start, face_sign, fX0, fowner = I.face_start, I.face_sign, I.fX0, I.fowner
+    cp, cf, g0, us, kn, ks, kinds = I.p, I.face, I.g0, I.us, I.kn, I.ks, I.kind
     u = 0.0
     lost = 0.0
     fsum = 0.0

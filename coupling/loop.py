@@ -7,6 +7,8 @@ platens are frozen inside a call; the caller re-solves them between calls.
 """
 from __future__ import annotations
 
+from collections import namedtuple
+
 from numba import njit
 
 from brittle.coupling.interface import interface_forces
@@ -14,6 +16,10 @@ from brittle.dem import kernels as kr
 from brittle.dem.kernels import FAST
 
 P_STRAIN = 7  # ledger slot of the platens that holds their strain energy (BANK is unused there)
+# the platens' nodes as the loop takes them: Particles and Boundary bundles of dem's layout
+# (2 rows used), reference positions, the FE stiffness in CSR, whether they are dynamic,
+# their ledger and diagnostics
+Platens = namedtuple("Platens", "P BC q0 indptr indices data dynamic ledger diag")
 
 
 @njit(**FAST)
@@ -34,34 +40,34 @@ def fe_internal(indptr, indices, data, pq, pq0, pf):
 
 
 @njit(**FAST)
-def coupled_advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
-                    drift_limit, q_ref, base, dx_limit, B, C, FR, mu, EV, ledger, diag, r,
-                    PP, PBC, pq0, K, dynamic, pledger, pdiag, I, mu_i, iout):
-    """Up to nsteps coupled steps; returns (steps done, status) like dem's advance (the
-    particles' stored energies measured at the last step). PP, PBC: platen nodes and
-    their supports/loads (dem layout, dem.simulation.boundary_dofs); I: interface arrays
-    (face_start, face_sign, fX0, fowner, cp, cf, g0, us, kn, ks, kinds)."""
-    q, v, f, fr, m = P
-    pq, pv, pf, pfr, pm = PP
-    face_start, face_sign, fX0, fowner, cp, cf, g0, us, kn, ks, kinds = I
-    bk = PBC[1]
-    bp = PBC[2]
-    indptr, indices, data = K
+def platen_forces(step, ramp, last, ctrl, P, r, PL, I, mu_i, iout):
+    """The platens' part of a coupled step, between the particles' pair forces and their
+    update: interface forces on discs and nodes, then (dynamic FE platens) the FE internal
+    forces -K u and the nodes' leapfrog update. Returns the platens' kinetic energy and
+    boundary work for the watchdog."""
+    pq, pf = PL.P.q, PL.P.f
+    pf[:, :] = 0.0
+    interface_forces(P.q, P.v, P.f, r, pq, PL.q0, PL.P.v, pf, I, mu_i, ctrl.dt, iout)
+    if PL.dynamic:
+        PL.ledger[P_STRAIN] = fe_internal(PL.indptr, PL.indices, PL.data, pq, PL.q0, pf)
+        kr.integrate(PL.P, PL.BC, 0.0, 0.0, ramp, ctrl.dt, ctrl.local_damping, ctrl.viscous_damping, PL.ledger,
+                     PL.diag, last)
+    return PL.ledger[kr.KINETIC], PL.ledger[kr.W_EXT]
+
+
+@njit(**FAST)
+def coupled_advance(nsteps, step0, ctrl, P, BC, B, C, FR, EV, q_ref, base, ledger, diag, r, PL, I, mu_i, iout):
+    """Up to nsteps coupled steps: dem's pair_step, platen_forces, dem's finish_step; returns
+    (steps done, status) like dem's advance. PL: the platens (Platens), I: the interface
+    contacts (coupling.interface.Interface), iout: the interface ledger."""
     for s in range(nsteps):
         step = step0 + s
-        k0 = kr.pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag, s == nsteps - 1)
-        pf[:, :] = 0.0
-        interface_forces(q, v, f, r, pq, pq0, pv, pf, face_start, face_sign, fX0, fowner,
-                         cp, cf, g0, us, kn, ks, kinds, mu_i, dt, iout)
-        ramp = kr.ramp_factor(step, ramp_steps)
-        if dynamic:
-            pledger[P_STRAIN] = fe_internal(indptr, indices, data, pq, pq0, pf)
-            kr.integrate(pq, pv, pf, pfr, pm, PBC[0], bk, bp, PBC[3], PBC[4], PBC[5], PBC[6], PBC[7],
-                         0.0, 0.0, ramp, dt, local_damping, viscous_damping, pledger, pdiag, s == nsteps - 1)
-        kr.update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag,
-                       s == nsteps - 1)
-        status = kr.step_status(ledger[kr.KINETIC] + pledger[kr.KINETIC], ledger[kr.W_EXT] + pledger[kr.W_EXT],
-                                base, diag, drift_limit, dt, dx_limit, q, q_ref)
+        last = s == nsteps - 1
+        k0 = kr.pair_step(step, ctrl, P, B, C, FR, EV, ledger, diag, last)
+        ramp = kr.ramp_factor(step, ctrl.ramp_steps)
+        kinetic, work = platen_forces(step, ramp, last, ctrl, P, r, PL, I, mu_i, iout)
+        status = kr.finish_step(k0, step, ramp, last, ctrl, P, BC, B, FR, EV, q_ref, base, ledger, diag, kinetic,
+                                work)
         if status != kr.OK:
             return s + 1, status
     return nsteps, kr.OK

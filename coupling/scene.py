@@ -19,14 +19,15 @@ import scipy.sparse.linalg as spla
 from brittle import checks
 from brittle.atomic import atomic_path
 from brittle.coupling import interface as itf
-from brittle.coupling.loop import P_STRAIN, coupled_advance
+from brittle.coupling.loop import P_STRAIN, Platens, coupled_advance
 from brittle.coupling.platens import PlatenSpec, build_platens
 from brittle.dem import kernels as kr
 from brittle.dem import static
 from brittle.dem.bonds import STIFFNESS_RULES, baseline_stiffness, coordination_stiffness, install_bonds
+from brittle.dem.layout import Boundary, Particles
 from brittle.dem.material import Material
 from brittle.dem.packing import Packing
-from brittle.dem.simulation import LEDGER_KEYS, Simulation, boundary_dofs, force_ratio, relax
+from brittle.dem.simulation import LEDGER_KEYS, Simulation, balance, boundary_dofs, force_ratio, relax
 
 
 def _check_ramp(load):
@@ -419,18 +420,12 @@ class CoupledRun:
             n = min(chunk, nsteps)
             P, BC, B, C, FR, EV = sim.kernel_args()
             free_minv, bk, bp = boundary_dofs(pl.fixed, pl.fext0, pl.m)
-            PP = (pl.q, pl.v, pl.f, pl.fr, pl.m)
-            PBC = (free_minv, bk, bp, pl.fixed, pl.vpres, pl.fext0, pl.fb_prev, pl.dx_prev)  # ramped in integrate
-            it = self.iface
-            I = (pl.face_start, pl.face_sign, pl.fX0, pl.fowner, it["p"], it["face"], it["g0"], it["us"],
-                 it["kn"], it["ks"], it["kind"])
-            done, status = coupled_advance(
-                n, sim.step_count, self.dt, self.ramp_steps, P, BC, sim.gravity[0], sim.gravity[1],
-                sim.local_damping, sim.viscous_damping, sim.drift_limit, sim.q_ref, self._energy_now(), sim.dx_limit,
-                B, C, FR,
-                sim.material.mu, EV,
-                sim.ledger, sim.diag, sim.r, PP, PBC, pl.q0, pl.K_arrays, pl.dynamic,
-                pl.ledger, pl.diag, I, self.mu_i, self.iout)
+            PL = Platens(Particles(pl.q, pl.v, pl.f, pl.fr, pl.m),
+                         Boundary(free_minv, bk, bp, pl.fixed, pl.vpres, pl.fext0, pl.fb_prev, pl.dx_prev),  # ramped
+                         pl.q0, *pl.K_arrays, pl.dynamic, pl.ledger, pl.diag)
+            done, status = coupled_advance(n, sim.step_count, sim.controls(), P, BC, B, C, FR, EV, sim.q_ref,
+                                           self._energy_now(), sim.ledger, sim.diag, sim.r, PL, self._interface(),
+                                           self.mu_i, self.iout)
             nsteps -= done
             rebuilds = sim.rebuilds
             totals = (sim.ledger[kr.KINETIC] + pl.ledger[kr.KINETIC], sim.ledger[kr.W_EXT] + pl.ledger[kr.W_EXT])
@@ -440,6 +435,12 @@ class CoupledRun:
                 self._qs_solver = None
             if not pl.dynamic:
                 self._solve_platens_quasi_static(done)
+
+    def _interface(self) -> itf.Interface:
+        """The interface contacts as the kernels take them."""
+        pl, it = self.pl, self.iface
+        return itf.Interface(pl.face_start, pl.face_sign, pl.fX0, pl.fowner, it["p"], it["face"], it["g0"], it["us"],
+                             it["kn"], it["ks"], it["kind"])
 
     def _energy_now(self) -> float:
         """Stored plus kinetic energy now [J] (the watchdog's base)."""
@@ -518,12 +519,11 @@ class CoupledRun:
         the present positions, without taking a step; shear springs over the Coulomb cap
         (or of contacts that opened) are capped now, their loss booked as interface
         friction."""
-        sim, pl, it = self.dem, self.pl, self.iface
+        sim, pl = self.dem, self.pl
         out = self.iout.copy()
         f = np.zeros_like(sim.f)
-        itf.interface_forces(sim.q, sim.v, f, sim.r, pl.q, pl.q0, pl.v, np.zeros_like(pl.f),
-                             pl.face_start, pl.face_sign, pl.fX0, pl.fowner, it["p"], it["face"], it["g0"],
-                             it["us"], it["kn"], it["ks"], it["kind"], self.mu_i, 0.0, out)
+        itf.interface_forces(sim.q, sim.v, f, sim.r, pl.q, pl.q0, pl.v, np.zeros_like(pl.f), self._interface(),
+                             self.mu_i, 0.0, out)
         self.iout[itf.D_IFACE] = out[itf.D_IFACE]
         return float(out[itf.U_IFACE]), f
 
@@ -617,12 +617,7 @@ class CoupledRun:
             e["kinetic_energy"] += float(pl[kr.KINETIC]) if self.pl.dynamic else 0.0
             e["damping_dissipation"] += float(pl[kr.D_DAMP])
             e["platen_energy"] = float(pl[P_STRAIN])
-        stored = sum(e[k] for k in ("bond_energy", "contact_energy", "interface_energy", "platen_energy",
-                                    "kinetic_energy", "damping_dissipation", "friction_dissipation",
-                                    "fracture_dissipation", "bank"))
-        e["residual"] = e["boundary_work"] - stored
-        e["residual_fraction"] = e["residual"] / abs(e["boundary_work"]) if e["boundary_work"] else 0.0
-        return e
+        return balance(e)
 
     def reaction_bottom(self) -> float:
         """Compressive force [N] the bottom support carries at the last step."""

@@ -65,12 +65,14 @@ def separation_kink(q, v, dt, i, j, L0, kn, w0, wf, fr, dissipated):
 
 
 @njit(**FAST)
-def release_consistency(k0, ev_int, ev_flt, ev_count, v, fixed, dt, bi, bj, ledger):
+def release_consistency(k0, EV, P, BC, dt, B, ledger):
     """Book what a break releases as the leapfrog sees it. A bond that breaks at x_n is
     released at x_n, so free DOFs never feel its force F_r there: the kinetic energy
     changed over the last interval by the work of the forces without it, and the energy
     that vanished is U(x_n) + 1/2 F_r . dx_(n-1/2) over the free DOFs of the pair
-    (supported DOFs account F_r in the boundary work). Adjusts the events since k0."""
+    (supported DOFs account F_r in the boundary work). Adjusts the events since k0
+    (EV: Events, P: Particles, BC: Boundary, B: BondArrays; dem.layout)."""
+    ev_int, ev_flt, ev_count, v, fixed, bi, bj = EV.ev_int, EV.ev_flt, EV.ev_count, P.v, BC.fixed, B.i, B.j
     for k in range(k0, ev_count[0]):
         b = ev_int[k, 0]
         i = bi[b]
@@ -189,11 +191,14 @@ def _give_impulse(i, j, dx, dy, energy, v, f, fext, ramp, m, fixed, gx, gy, dt):
 
 
 @njit(**FAST)
-def correct_breaks(k0, ev_int, ev_flt, ev_count, v, f, fext, ramp, m, fixed, gx, gy, dt,
-                   bi, bj, area, state, gf, model, on, adj_ptr, adj_bond, owed, drain, ledger):
+def correct_breaks(k0, EV, P, BC, ramp, gx, gy, dt, B, FR, ledger):
     """Settle the breaks recorded since event k0 (module docstring): a softening bond's
     tensile separation returns its release, dE = -E_r, by the impulse; with the
-    correction on, every other break is charged dE = G_f A_c - E_r."""
+    correction on (FR: Fracture), every other break is charged dE = G_f A_c - E_r."""
+    ev_int, ev_flt, ev_count = EV.ev_int, EV.ev_flt, EV.ev_count
+    v, f, m, fext, fixed = P.v, P.f, P.m, BC.fext, BC.fixed
+    bi, bj, area, state, gf = B.i, B.j, B.area, B.state, B.gf
+    model, on, adj_ptr, adj_bond, owed, drain = FR.model, FR.on, FR.adj_ptr, FR.adj_bond, FR.owed, FR.drain
     buf = np.empty(GROUP_MAX, np.int64)
     for k in range(k0, ev_count[0]):
         b = ev_int[k, 0]
@@ -214,8 +219,11 @@ def correct_breaks(k0, ev_int, ev_flt, ev_count, v, f, fext, ramp, m, fixed, gx,
 
 
 @njit(**FAST)
-def drain_bank(v, f, fext, ramp, m, fixed, gx, gy, dt, bi, bj, state, adj_ptr, adj_bond, owed, drain, ledger):
+def drain_bank(P, BC, ramp, gx, gy, dt, B, FR, ledger):
     """Take owed fracture energy from the kinetic energy that has appeared since."""
+    v, f, m, fext, fixed = P.v, P.f, P.m, BC.fext, BC.fixed
+    bi, bj, state = B.i, B.j, B.state
+    adj_ptr, adj_bond, owed, drain = FR.adj_ptr, FR.adj_bond, FR.owed, FR.drain
     buf = np.empty(GROUP_MAX, np.int64)
     for b in range(owed.shape[0]):
         if owed[b] > 0.0:

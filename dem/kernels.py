@@ -87,10 +87,8 @@ def _frictional(dn, us, dus, kn, ks, mu):
 
 
 @njit(**FAST)
-def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
-                f_t, f_c, tan_phi, w, gf, model, mu, dt, step, measure, ev_int, ev_flt, ev_count,
-                ledger, diag):
-    """Add bond forces to f; break bonds that reach their strength; broken bonds act
+def bond_forces(P, B, model, mu, dt, step, measure, EV, ledger, diag):
+    """Add bond forces to P.f (P: Particles, B: BondArrays, EV: Events); break bonds that reach their strength; broken bonds act
     as frictional contacts with zero-force distance L0. Strengths as forces: tensile
     f_t = sigma_t A_c, Mohr-Coulomb |Fs| < f_c - Fn tan(phi) with f_c = c A_c (Fn > 0 in
     tension). The stored energies (ledger U_BOND, U_CONTACT) and the force sum (diag
@@ -104,6 +102,10 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
     A bond that breaks at x_n is released at x_n: f holds the force after the release,
     fr the force released (bond force minus the contact force that replaces it), so the
     boundary work can integrate the force before the release up to x_n and after it on."""
+    q, v, f, fr = P.q, P.v, P.f, P.fr
+    bi, bj, L0, ratio_i, area, kn, ks, us, state = B.i, B.j, B.L0, B.ratio, B.area, B.kn, B.ks, B.us, B.state
+    f_t, f_c, tan_phi, w, gf = B.f_t, B.f_c, B.tan_phi, B.w, B.gf
+    ev_int, ev_flt, ev_count = EV.ev_int, EV.ev_flt, EV.ev_count
     u_bond = 0.0
     u_cont = 0.0
     fsum = 0.0
@@ -174,9 +176,12 @@ def bond_forces(q, v, f, fr, bi, bj, L0, ratio_i, area, kn, ks, us, state,
 
 
 @njit(**FAST)
-def contact_forces(q, v, f, ci, cj, ratio_i, L0, kn, ks, us, mu, dt, measure, ledger, diag):
-    """Add forces of unbonded contacts (compression-only, Coulomb friction) to f; the
-    stored energy and the force sum are added to the ledger / diag when `measure`."""
+def contact_forces(P, C, mu, dt, measure, ledger, diag):
+    """Add forces of unbonded contacts C (ContactArrays: compression-only, Coulomb
+    friction) to P.f; the stored energy and the force sum are added to the ledger / diag
+    when `measure`."""
+    q, v, f = P.q, P.v, P.f
+    ci, cj, ratio_i, L0, kn, ks, us = C.i, C.j, C.ratio, C.L0, C.kn, C.ks, C.us
     u = 0.0
     fsum = 0.0
     for c in range(ci.shape[0]):
@@ -230,9 +235,9 @@ def _free_unbalanced(f, m, free_minv, gx, gy):
 
 
 @njit(**FAST_UPDATE)
-def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
-              gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag, measure=True):
-    """Central-difference (leapfrog) update of every DOF.
+def integrate(P, BC, gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag, measure=True):
+    """Central-difference (leapfrog) update of every DOF of P (Particles) with its supports
+    and loads BC (Boundary).
 
     Free DOF (free_minv = 1/m; 0 on boundary DOFs): v+ = v- + dt (F + m g + F_d)/m with
     local damping F_d = -a |F| sgn(v-) and viscous damping F_d = -c m v-; gravity work
@@ -250,6 +255,9 @@ def integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx
     that it vectorises. The unbalanced force (diag SUM_UNBALANCED, N_FREE), read only
     between calls, is summed only when `measure` (the last step of a call).
     """
+    q, v, f, fr, m = P.q, P.v, P.f, P.fr, P.m
+    free_minv, bk, bp, fixed, vpres = BC.free_minv, BC.bk, BC.bp, BC.fixed, BC.vpres
+    fext, fb_prev, dx_prev = BC.fext, BC.fb_prev, BC.dx_prev
     n = q.shape[1]
     ke = 0.0
     w = 0.0
@@ -315,47 +323,32 @@ def ramp_factor(step, ramp_steps):
 
 
 @njit(**FAST)
-def pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag, measure=True):
-    """Zero the forces and add those of bonds and contacts (stored energies and force
-    sums only when `measure`: the last step of a call). P = (q, v, f, fr, m);
-    B, C: bond and contact arrays (dem.simulation); FR = (bond model, correction on,
-    bond adjacency pointers and bond ids, owed energy per bond, drain fraction);
-    EV = (ev_int, ev_flt, ev_count). Returns the number of break events before this step."""
-    q, v, f, fr, m = P
-    bi, bj, L0, ratio, area, kn, ks, us, state, f_t, f_c, tan_phi, w, gf = B
-    ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us = C
-    ev_int, ev_flt, ev_count = EV
-    f[:, :] = 0.0
-    k0 = ev_count[0]
-    bond_forces(q, v, f, fr, bi, bj, L0, ratio, area, kn, ks, us, state, f_t, f_c, tan_phi,
-                w, gf, FR[0], mu, dt, step, measure, ev_int, ev_flt, ev_count, ledger, diag)
-    contact_forces(q, v, f, ci, cj, c_ratio, c_L0, c_kn, c_ks, c_us, mu, dt, measure, ledger, diag)
+def pair_step(step, ctrl, P, B, C, FR, EV, ledger, diag, measure=True):
+    """Zero the forces and add those of bonds B and contacts C (stored energies and force
+    sums only when `measure`: the last step of a call); ctrl: Controls, FR: Fracture.
+    Returns the number of break events before this step."""
+    P.f[:, :] = 0.0
+    k0 = EV.ev_count[0]
+    bond_forces(P, B, FR.model, ctrl.mu, ctrl.dt, step, measure, EV, ledger, diag)
+    contact_forces(P, C, ctrl.mu, ctrl.dt, measure, ledger, diag)
     return k0
 
 
 @njit(**FAST)
-def update_step(k0, ramp, dt, P, BC, gx, gy, local_damping, viscous_damping, B, FR, EV, ledger, diag,
-                measure=True):
+def update_step(k0, ramp, ctrl, P, BC, B, FR, EV, ledger, diag, measure=True):
     """Settle this step's breaks (dem.fracture.correct_breaks: with the correction on, or
     a softening bond's separation) and drain the bank (correction on), then integrate the
-    DOFs (BC = (free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev), see
-    boundary_dofs; the unbalanced force only when `measure`) and clear the released forces
-    of the bonds broken in this step."""
-    q, v, f, fr, m = P
-    free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev = BC
-    release_consistency(k0, EV[0], EV[1], EV[2], v, fixed, dt, B[0], B[1], ledger)
-    model, on, adj_ptr, adj_bond, owed, drain = FR
-    if EV[2][0] > k0 and (on or model == SOFTENING):  # per break only: the idle step skips it
-        correct_breaks(k0, EV[0], EV[1], EV[2], v, f, fext, ramp, m, fixed, gx, gy, dt, B[0], B[1], B[4], B[8],
-                       B[13], model, on, adj_ptr, adj_bond, owed, drain, ledger)
-    if on:
-        drain_bank(v, f, fext, ramp, m, fixed, gx, gy, dt, B[0], B[1], B[8], adj_ptr, adj_bond, owed, drain, ledger)
-    integrate(q, v, f, fr, m, free_minv, bk, bp, fixed, vpres, fext, fb_prev, dx_prev,
-              gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag, measure)
-    bi = B[0]
-    bj = B[1]
-    ev_int = EV[0]
-    for k in range(k0, EV[2][0]):
+    DOFs (the unbalanced force only when `measure`) and clear the released forces of the
+    bonds broken in this step."""
+    dt, gx, gy = ctrl.dt, ctrl.gx, ctrl.gy
+    release_consistency(k0, EV, P, BC, dt, B, ledger)
+    if EV.ev_count[0] > k0 and (FR.on or FR.model == SOFTENING):  # per break only: the idle step skips it
+        correct_breaks(k0, EV, P, BC, ramp, gx, gy, dt, B, FR, ledger)
+    if FR.on:
+        drain_bank(P, BC, ramp, gx, gy, dt, B, FR, ledger)
+    integrate(P, BC, gx, gy, ramp, dt, ctrl.local_damping, ctrl.viscous_damping, ledger, diag, measure)
+    fr, bi, bj, ev_int = P.fr, B.i, B.j, EV.ev_int
+    for k in range(k0, EV.ev_count[0]):
         b = ev_int[k, 0]
         fr[:, bi[b]] = 0.0
         fr[:, bj[b]] = 0.0
@@ -396,18 +389,27 @@ def step_status(kinetic, work, base, diag, drift_limit, dt, dx_limit, q, q_ref):
 
 
 @njit(**FAST)
-def advance(nsteps, step0, dt, ramp_steps, P, BC, gx, gy, local_damping, viscous_damping,
-            drift_limit, q_ref, base, dx_limit, B, C, FR, mu, EV, ledger, diag):
-    """Run up to nsteps explicit steps. Returns (steps done, status), the status of
-    step_status when it is not OK (REBUILD only when the contact list is stale) (base:
-    the total energy at the start of the call). The stored energies and force sums are
-    those of the last step (measured there only)."""
+def finish_step(k0, step, ramp, last, ctrl, P, BC, B, FR, EV, q_ref, base, ledger, diag, kinetic_other, work_other):
+    """The second half of a step, after every force is in P.f: update_step, then the
+    watchdog's step_status, with the kinetic energy and boundary work of other bodies
+    (a coupling's platens; 0 for particles alone) added to the particles'."""
+    update_step(k0, ramp, ctrl, P, BC, B, FR, EV, ledger, diag, last)
+    return step_status(ledger[KINETIC] + kinetic_other, ledger[W_EXT] + work_other, base, diag, ctrl.drift_limit,
+                       ctrl.dt, ctrl.dx_limit, P.q, q_ref)
+
+
+@njit(**FAST)
+def advance(nsteps, step0, ctrl, P, BC, B, C, FR, EV, q_ref, base, ledger, diag):
+    """Run up to nsteps explicit steps: pair_step, then finish_step. Returns (steps done,
+    status), the status of step_status when it is not OK (REBUILD only when the contact
+    list is stale) (base: the total energy at the start of the call). The stored energies
+    and force sums are those of the last step (measured there only)."""
     for s in range(nsteps):
         step = step0 + s
-        k0 = pair_step(step, dt, P, B, C, FR, mu, EV, ledger, diag, s == nsteps - 1)
-        update_step(k0, ramp_factor(step, ramp_steps), dt, P, BC, gx, gy, local_damping,
-                    viscous_damping, B, FR, EV, ledger, diag, s == nsteps - 1)
-        status = step_status(ledger[KINETIC], ledger[W_EXT], base, diag, drift_limit, dt, dx_limit, P[0], q_ref)
+        last = s == nsteps - 1
+        k0 = pair_step(step, ctrl, P, B, C, FR, EV, ledger, diag, last)
+        status = finish_step(k0, step, ramp_factor(step, ctrl.ramp_steps), last, ctrl, P, BC, B, FR, EV, q_ref,
+                             base, ledger, diag, 0.0, 0.0)
         if status != OK:
             return s + 1, status
     return nsteps, OK

@@ -1,11 +1,38 @@
-"""Array layouts shared by the Numba kernels: ledger and diagnostic slots, status codes,
-compiler options."""
+"""Array layouts shared by the Numba kernels: the named bundles of arrays they take,
+ledger and diagnostic slots, status codes, compiler options."""
+from collections import namedtuple
+
+# Named bundles the kernels take (Numba compiles field access to a plain load). Arrays of
+# DOFs have shape (3, n) with rows x, y, theta.
+# q coordinates, v velocities (half steps), f forces, fr forces released by this step's
+# breaks, m mass and inertia
+Particles = namedtuple("Particles", "q v f fr m")
+# supports and loads (dem.simulation.boundary_dofs): 1/m on free DOFs and 0 on boundary
+# ones, the boundary DOFs' (component, particle) lists, supported flags, prescribed
+# velocities, applied loads, the boundary force and displacement of the last step
+Boundary = namedtuple("Boundary", "free_minv bk bp fixed vpres fext fb_prev dx_prev")
+# bonds: ends, reference length, i's share of the length, area A_c, stiffnesses, shear
+# displacement, state (0 intact, 1 tensile, 2 shear), strengths as forces (sigma_t A_c,
+# c A_c), tan(phi), softening opening, G_f
+BondArrays = namedtuple("BondArrays", "i j L0 ratio area kn ks us state f_t f_c tan_phi w gf")
+# unbonded contacts: ends, i's share of the length, zero-force distance, stiffnesses, shear
+ContactArrays = namedtuple("ContactArrays", "i j ratio L0 kn ks us")
+# fracture options: bond model, the kinetic-energy correction on, the bond adjacency
+# (pointers and bond ids per disc), energy owed per bond, drain fraction
+Fracture = namedtuple("Fracture", "model on adj_ptr adj_bond owed drain")
+# break events: (bond, step, mode) rows, float rows (EV_* columns), their count (1,)
+Events = namedtuple("Events", "ev_int ev_flt ev_count")
+# scalar settings of a call: time step, load ramp, gravity, damping, contact friction, the
+# watchdog's drift limit (contact search) and one-step displacement limit
+Controls = namedtuple("Controls", "dt ramp_steps gx gy local_damping viscous_damping mu drift_limit dx_limit")
 
 # ledger slots: W_EXT, D_* and BANK accumulate; U_*, KINETIC are the current values.
 # BANK is minus the fracture energy charged at breaks but not yet taken from the
 # kinetic energy (so W_EXT = U + K + D_DAMP + D_FRIC + D_FRAC + BANK).
-W_EXT, U_BOND, U_CONTACT, KINETIC, D_DAMP, D_FRIC, D_FRAC, BANK = range(8)
-LEDGER_SIZE = 8
+LEDGER_KEYS = ("boundary_work", "bond_energy", "contact_energy", "kinetic_energy",
+               "damping_dissipation", "friction_dissipation", "fracture_dissipation", "bank")
+W_EXT, U_BOND, U_CONTACT, KINETIC, D_DAMP, D_FRIC, D_FRAC, BANK = range(len(LEDGER_KEYS))
+LEDGER_SIZE = len(LEDGER_KEYS)
 # diagnostics slots (recomputed every step)
 SUM_UNBALANCED, N_FREE, SUM_PAIR_FORCE, N_PAIRS, MAX_DRIFT, MAX_SPEED = range(6)
 DIAG_SIZE = 6

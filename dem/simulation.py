@@ -15,12 +15,11 @@ from brittle import checks
 from brittle.dem import kernels as kr
 from brittle.dem import static
 from brittle.dem.bonds import Bonds
-from brittle.dem.layout import BRITTLE, EV_FLT_SIZE, EV_RELEASED, EV_STORED, EV_X, EV_Y, SOFTENING
+from brittle.dem.layout import (BRITTLE, EV_FLT_SIZE, EV_RELEASED, EV_STORED, EV_X, EV_Y, LEDGER_KEYS, SOFTENING,
+                                BondArrays, Boundary, ContactArrays, Controls, Events, Fracture, Particles)
 from brittle.dem.material import Material
 from brittle.dem.neighbours import pairs_within, skip_lists
 
-LEDGER_KEYS = ("boundary_work", "bond_energy", "contact_energy", "kinetic_energy",
-               "damping_dissipation", "friction_dissipation", "fracture_dissipation", "bank")
 DOF_INDEX = {"x": 0, "y": 1, "theta": 2}
 BOND_MODELS = {"brittle": BRITTLE, "softening": SOFTENING}
 
@@ -46,6 +45,20 @@ class BreakRecord:
     area: np.ndarray
     energy: np.ndarray
     released: np.ndarray
+
+
+# where the boundary work goes: stored (bonds, contacts, and in a coupled run the interface
+# and the platens), kinetic, dissipated, and the bank of fracture energy still owed
+BALANCE_KEYS = ("bond_energy", "contact_energy", "interface_energy", "platen_energy", "kinetic_energy",
+                "damping_dissipation", "friction_dissipation", "fracture_dissipation", "bank")
+
+
+def balance(e: dict) -> dict:
+    """The ledger e with its residual W - sum(BALANCE_KEYS) (a term e lacks counts 0) and
+    the residual's fraction of |W| (0 without boundary work)."""
+    e["residual"] = e["boundary_work"] - sum(e.get(k, 0.0) for k in BALANCE_KEYS)
+    e["residual_fraction"] = e["residual"] / abs(e["boundary_work"]) if e["boundary_work"] else 0.0
+    return e
 
 
 def boundary_dofs(fixed, fext, m):
@@ -322,19 +335,24 @@ class Simulation:
         return None
 
     def kernel_args(self):
-        """Tuples of arrays the kernels take: particles P, supports/loads BC, bonds B,
-        contacts C, fracture options FR, break events EV (the kernels update them in place)."""
+        """The named bundles the kernels take (dem.layout): Particles, Boundary, BondArrays,
+        ContactArrays, Fracture, Events (the kernels update their arrays in place)."""
         b, c = self.bonds, self.contact_arrays
         free_minv, bk, bp = boundary_dofs(self.fixed, self.fext, self.m)
-        P = (self.q, self.v, self.f, self.f_released, self.m)
-        BC = (free_minv, bk, bp, self.fixed, self.vpres, self.fext, self.fb_prev, self.dx_prev)
-        B = (b.i, b.j, b.L0, b.ratio_i, b.area, b.kn, b.ks, b.us, b.state, b.sigma_t * b.area,
-             b.cohesion * b.area, b.tan_phi, b.w, b.gf)  # strengths as forces
-        C = (c["i"], c["j"], c["ratio"], c["L0"], c["kn"], c["ks"], c["us"])
-        FR = (BOND_MODELS[self.bond_model], self.fracture_correction, self._adj_ptr, self._adj_bond,
-              self.owed, self.drain)
-        EV = (self.ev_int, self.ev_flt, self.ev_count)
+        P = Particles(self.q, self.v, self.f, self.f_released, self.m)
+        BC = Boundary(free_minv, bk, bp, self.fixed, self.vpres, self.fext, self.fb_prev, self.dx_prev)
+        B = BondArrays(b.i, b.j, b.L0, b.ratio_i, b.area, b.kn, b.ks, b.us, b.state, b.sigma_t * b.area,
+                       b.cohesion * b.area, b.tan_phi, b.w, b.gf)  # strengths as forces
+        C = ContactArrays(c["i"], c["j"], c["ratio"], c["L0"], c["kn"], c["ks"], c["us"])
+        FR = Fracture(BOND_MODELS[self.bond_model], self.fracture_correction, self._adj_ptr, self._adj_bond,
+                      self.owed, self.drain)
+        EV = Events(self.ev_int, self.ev_flt, self.ev_count)
         return P, BC, B, C, FR, EV
+
+    def controls(self) -> Controls:
+        """The scalar settings of the next call (dem.layout.Controls)."""
+        return Controls(self.dt, self.ramp_steps, self.gravity[0], self.gravity[1], self.local_damping,
+                        self.viscous_damping, self.material.mu, self.drift_limit, self.dx_limit)
 
     @property
     def dx_limit(self) -> float:
@@ -349,12 +367,8 @@ class Simulation:
     def advance(self, nsteps):
         while nsteps > 0:
             P, BC, B, C, FR, EV = self.kernel_args()
-            done, status = kr.advance(
-                nsteps, self.step_count, self.dt, self.ramp_steps, P, BC, self.gravity[0], self.gravity[1],
-                self.local_damping, self.viscous_damping, self.drift_limit, self.q_ref, self.energy_now(),
-                self.dx_limit,
-                B, C, FR, self.material.mu, EV,
-                self.ledger, self.diag)
+            done, status = kr.advance(nsteps, self.step_count, self.controls(), P, BC, B, C, FR, EV, self.q_ref,
+                                      self.energy_now(), self.ledger, self.diag)
             nsteps -= done
             self.after_chunk(done, self.dt, status)
 
@@ -446,11 +460,7 @@ class Simulation:
     # ----- results ------------------------------------------------------------
     def energy(self) -> dict:
         """The ledger (J): boundary work, stored, kinetic and dissipated energies, residual."""
-        e = dict(zip(LEDGER_KEYS, map(float, self.ledger)))
-        stored = sum(e[k] for k in LEDGER_KEYS[1:])
-        e["residual"] = e["boundary_work"] - stored
-        e["residual_fraction"] = e["residual"] / abs(e["boundary_work"]) if e["boundary_work"] else 0.0
-        return e
+        return balance(dict(zip(LEDGER_KEYS, map(float, self.ledger))))
 
     def unbalanced_force_ratio(self) -> float:
         """force_ratio of the last step's sums."""
