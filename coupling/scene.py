@@ -6,6 +6,11 @@ assembly for rigid platens, no contact search when no bond can break, no platen
 nodes at all without platens). Signs and units: SI, per thickness t; forces positive
 along +x/+y, so a compressive platen load is a negative y force; pressures and
 stresses reported as positive numbers in compression; energies in J (J/m for t = 1 m).
+
+CoupledRun is put together by idea: its set-up, stepping, checkpoints and ledger here;
+the linear system and the static solve in coupling.linear; quasi-static platens in
+coupling.quasi_static; the run protocol (run, records) shared with dem.Simulation in
+dem.protocol. The loadings are in coupling.loading.
 """
 from __future__ import annotations
 
@@ -13,74 +18,23 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from brittle import checks
 from brittle.atomic import atomic_path
 from brittle.coupling import interface as itf
+from brittle.coupling.linear import LinearSystem
+from brittle.coupling.loading import Pressure, Servo, Velocity
 from brittle.coupling.loop import P_STRAIN, Platens, coupled_advance
 from brittle.coupling.platens import PlatenSpec, build_platens
+from brittle.coupling.quasi_static import QuasiStaticPlatens
 from brittle.dem import kernels as kr
 from brittle.dem import static
 from brittle.dem.bonds import STIFFNESS_RULES, baseline_stiffness, coordination_stiffness, install_bonds
 from brittle.dem.layout import Boundary, Particles
 from brittle.dem.material import Material
 from brittle.dem.packing import Packing
+from brittle.dem.protocol import RunProtocol
 from brittle.dem.simulation import LEDGER_KEYS, Simulation, balance, boundary_dofs, force_ratio, relax
-
-
-def _check_ramp(load):
-    checks.positive_int("ramp_steps", load.ramp_steps, minimum=0)
-    checks.non_negative("ramp_time", load.ramp_time)
-    if load.ramp_steps and load.ramp_time:
-        raise checks.InputError(f"ramp_steps={load.ramp_steps!r} and ramp_time={load.ramp_time!r}: "
-                                "give the ramp in steps or in seconds, not both")
-
-
-@dataclass(frozen=True)
-class Pressure:
-    """Uniform pressure [Pa, > 0 compresses] on the top platen's outer face (or on the
-    top particles without platens), ramped linearly over ramp_steps, or over ramp_time
-    seconds (int(ramp_time/dt) steps of the scene's dt; not both)."""
-    value: float
-    ramp_steps: int = 0
-    ramp_time: float = 0.0
-
-    def __post_init__(self):
-        if checks.finite("value", self.value) == 0.0:
-            raise checks.InputError("value=0.0: a Pressure load needs a non-zero pressure (> 0 compresses)")
-        _check_ramp(self)
-
-
-@dataclass(frozen=True)
-class Velocity:
-    """Prescribed y velocity [m/s] of the top platen (or top particles); negative
-    compresses; ramped linearly over ramp_steps, or over ramp_time seconds (as Pressure)."""
-    value: float
-    ramp_steps: int = 0
-    ramp_time: float = 0.0
-
-    def __post_init__(self):
-        checks.finite("value", self.value)
-        _check_ramp(self)
-
-
-@dataclass(frozen=True)
-class Servo:
-    """Top platen (or top particles) driven at v = clip(-gain (stress - measured), +-max_velocity)
-    [m/s], updated every `every` steps from the bottom reaction: holds a target
-    compressive stress [Pa]. gain [m/s/Pa]; stable for gain E dt every / H < 1."""
-    stress: float
-    gain: float
-    every: int = 50
-    max_velocity: float = 1.0
-
-    def __post_init__(self):
-        checks.positive("servo stress", self.stress)
-        checks.positive("servo gain", self.gain)
-        checks.positive_int("servo every", self.every)
-        checks.positive("servo max_velocity", self.max_velocity)
 
 
 @dataclass
@@ -128,7 +82,7 @@ def calibration_scene(packing: Packing, **kw) -> Scene:
     return Scene(packing, **kw)
 
 
-class CoupledRun:
+class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
     """Particles (dem.Simulation), platens and interface, stepped together."""
 
     def __init__(self, scene: Scene):
@@ -288,100 +242,6 @@ class CoupledRun:
                     new[k] = np.concatenate([new[k], old[k][keep]])
         return new
 
-    # ----- global linear system ------------------------------------------------
-    def global_stiffness(self, all_pairs=False):
-        """K of particles (3N DOFs), platen nodes (2 per node) and interface springs, and
-        the mass of every DOF. all_pairs: include broken bonds and contacts (time step)."""
-        sim = self.dem
-        b = sim.bonds
-        n3 = 3 * sim.n
-        if all_pairs:
-            c = sim.contact_arrays
-            i, j = np.concatenate([b.i, c["i"]]), np.concatenate([b.j, c["j"]])
-            ratio = np.concatenate([b.ratio_i, c["ratio"]])
-            kn, ks = np.concatenate([b.kn, c["kn"]]), np.concatenate([b.ks, c["ks"]])
-        else:
-            sel = b.intact
-            i, j, ratio, kn, ks = b.i[sel], b.j[sel], b.ratio_i[sel], b.kn[sel], b.ks[sel]
-        Kd = static.spring_stiffness(sim.n, sim.q[0], sim.q[1], i, j, ratio, kn, ks)
-        mass = sim.m.T.ravel()
-        if self.pl is None:
-            return Kd, mass
-        pl = self.pl
-        n2 = 2 * pl.n
-        N = n3 + n2
-        K = sp.block_diag([Kd, pl.K], format="csr")
-        rows, cols, vals = self._interface_triplets(n3)
-        K = K + sp.coo_matrix((vals, (rows, cols)), shape=(N, N)).tocsr()
-        return K, np.concatenate([mass, pl.m[:2].T.ravel()])
-
-    def _interface_operators(self, n3, reference=False):
-        """Rows B_n, B_t (m x 7) and DOF maps of the linearised interface springs:
-        delta = (u_p - u_e).n, slip = (u_p - u_e).t - r_p th_p, u_e = (1-s) u_a + s u_b,
-        at the current configuration (or the reference one)."""
-        pl, it = self.pl, self.iface
-        q, pq = (self.dem.q0, pl.q0) if reference else (self.dem.q, pl.q)
-        a, b, s, nx, ny, _ = itf.contact_frames(q, it["p"], it["face"], pl.face_start, pl.face_sign,
-                                               pl.fX0, pl.fowner, pq, pl.q0)
-        p = it["p"]
-        oa, ob = pl.fowner[a], pl.fowner[b]
-        tx, ty = -ny, nx
-        r = self.dem.r[p]
-        Bn = np.stack([nx, ny, 0 * nx, -(1 - s) * nx, -(1 - s) * ny, -s * nx, -s * ny], axis=1)
-        Bt = np.stack([tx, ty, -r, -(1 - s) * tx, -(1 - s) * ty, -s * tx, -s * ty], axis=1)
-        dofs = np.stack([3 * p, 3 * p + 1, 3 * p + 2, n3 + 2 * oa, n3 + 2 * oa + 1, n3 + 2 * ob, n3 + 2 * ob + 1],
-                        axis=1)
-        return Bn, Bt, dofs
-
-    def _interface_triplets(self, n3, reference=False):
-        Bn, Bt, dofs = self._interface_operators(n3, reference)
-        it = self.iface
-        ks = it["ks"] * (it["kind"] != itf.FRICTIONLESS)
-        vals = it["kn"][:, None, None] * Bn[:, :, None] * Bn[:, None, :] + ks[:, None, None] * Bt[:, :, None] * Bt[:, None, :]
-        rows = np.repeat(dofs[:, :, None], 7, axis=2)
-        cols = np.repeat(dofs[:, None, :], 7, axis=1)
-        return rows.ravel(), cols.ravel(), vals.ravel()
-
-    # ----- static solve -------------------------------------------------------
-    def solve_static(self) -> dict:
-        """One sparse solve of bonds, interface springs and platen FE stiffness together,
-        under the full load (pressure loading only). Frictional interfaces stick (linear).
-        Returns energies [J]: bonds, interface, platens, total; the bottom reaction and
-        the applied force [N, > 0 in compression]; displacements of particles (3, N)."""
-        if self.load[0] != "pressure":
-            raise checks.InputError("solve_static needs a Pressure loading (a prescribed velocity has no static state)")
-        sim = self.dem
-        n3 = 3 * sim.n
-        K, _ = self.global_stiffness()
-        f = sim.external_forces().T.ravel()
-        fixed = sim.fixed.T.ravel()
-        if self.pl is not None:
-            f = np.concatenate([f, self.pl.fext0[:2].T.ravel()])
-            fixed = np.concatenate([fixed, self.pl.fixed[:2].T.ravel()])
-        u, reac = static.solve_supported(K, f, fixed)
-        b = sim.bonds
-        k = b.intact
-        e_b, _, _ = static.pair_energies(u[:n3], sim.q[0], sim.q[1], b.i[k], b.j[k], b.ratio_i[k], b.kn[k], b.ks[k])
-        out = {"u": u[:n3].reshape(sim.n, 3).T.copy(), "energy_bonds": float(e_b.sum()),
-               "energy_interface": 0.0, "energy_platens": 0.0}
-        if self.pl is not None:
-            up = u[n3:]
-            out["energy_platens"] = 0.5 * float(up @ (self.pl.K @ up))
-            Bn, Bt, dofs = self._interface_operators(n3)
-            ue = u[dofs]
-            it = self.iface
-            ks = it["ks"] * (it["kind"] != itf.FRICTIONLESS)
-            out["energy_interface"] = 0.5 * float(np.sum(it["kn"] * (Bn * ue).sum(1) ** 2 + ks * (Bt * ue).sum(1) ** 2))
-            rb = reac[n3:].reshape(-1, 2)[self.pl.node_slices[0]]
-            out["reaction_bottom"] = float(rb[:, 1].sum())
-            out["platen_u"] = up.reshape(-1, 2).T.copy()
-        else:
-            out["reaction_bottom"] = float(reac[:n3].reshape(-1, 3)[self.bottom_particles, 1].sum())
-        out["applied_force"] = self.load[1] * self.packing.width * self.scene.material.thickness
-        out["energy_dem"] = out["energy_bonds"] + out["energy_interface"]
-        out["energy_total"] = out["energy_dem"] + out["energy_platens"]
-        return out
-
     # ----- stepping -----------------------------------------------------------
     @property
     def top_velocity(self) -> float:
@@ -448,113 +308,12 @@ class CoupledRun:
         return (self.dem.energy_now() + float(self.iout[itf.U_IFACE]) + float(pl.ledger[P_STRAIN])
                 + 0.5 * float(np.sum(pl.m[:2] * pl.v[:2] ** 2)))
 
-    def _solve_platens_quasi_static(self, nsteps):
-        """Platens in equilibrium with the current particle positions: one Newton step
-        (K_p + K_i) du = f_load + f_interface - K_p u with K_i the interface springs'
-        platen block (a plain staggered update with massless platens is unstable); driven
-        DOFs move by ramp * v * dt per step. The work of the load and of the supports'
-        reactions is the trapezoid over the change of u; strain energy 1/2 u.K_p u."""
-        pl = self.pl
-        n3 = 3 * self.dem.n
-        fixed = pl.fixed[:2].T.ravel()
-        if self._qs_solver is None:  # at the reference geometry: the same whenever it is built
-            rows, cols, vals = self._interface_triplets(n3, reference=True)
-            keep = (rows >= n3) & (cols >= n3)
-            Ki = sp.coo_matrix((vals[keep], (rows[keep] - n3, cols[keep] - n3)), shape=pl.K.shape).tocsr()
-            A = (pl.K + Ki).tocsr()
-            self._qs_free, self._qs_fixed = np.flatnonzero(~fixed), np.flatnonzero(fixed)
-            self._qs_A_fp = A[self._qs_free][:, self._qs_fixed]
-            self._qs_solver = spla.splu(A[self._qs_free][:, self._qs_free].tocsc())
-        free, held = self._qs_free, self._qs_fixed
-        ramp = kr.ramp_factor(self.dem.step_count - 1, self.ramp_steps)
-        f_if = pl.f[:2].T.ravel()
-        fl = ramp * pl.fext0[:2].T.ravel()
-        u_old = pl.displacement[:2].T.ravel()
-        du = np.zeros_like(u_old)
-        # the prescribed motion over the chunk's steps, each at its own ramp factor
-        moved = sum(kr.ramp_factor(s, self.ramp_steps) for s in range(self.dem.step_count - nsteps, self.dem.step_count))
-        du[held] = pl.vpres[:2].T.ravel()[held] * self.dt * moved
-        rhs = f_if + fl - pl.K @ u_old
-        du[free] = self._qs_solver.solve(rhs[free] - self._qs_A_fp @ du[held])
-        u = u_old + du
-        F = fl.copy()  # external force on the platen DOFs: the load, and the reactions
-        F[held] = (pl.K @ u)[held] - f_if[held] - fl[held]
-        # the platen jumps under the load of this moment (dead load: F du); the supports'
-        # reactions change with the prescribed motion (trapezoid)
-        work = float(fl[free] @ du[free]) + 0.5 * float((self._platen_load_prev[held] + F[held]) @ du[held])
-        self._platen_load_prev = F
-        strain = 0.5 * float(u @ (pl.K @ u))
-        e0, f0 = self._interface_state()
-        pl.q[:2] = pl.q0[:2] + u.reshape(-1, 2).T
-        self._shear_the_interface(du)
-        e1, f1 = self._interface_state()
-        # A massless platen jumping to equilibrium dissipates what its inertia would have
-        # rung with: the work less the change of its strain energy and of the interface
-        # springs' energy at the particles' present positions, less what the jump gives
-        # the particles: their next leapfrog step integrates the interface force before
-        # the jump (at the last step) and after it, 1/2 (F1 - F0).dq more, dq = dt v.
-        given = 0.5 * self.dt * float(np.sum((f1 - f0) * self.dem.v))
-        pl.ledger[kr.W_EXT] += work
-        pl.ledger[kr.D_DAMP] += work - (strain - pl.ledger[P_STRAIN]) - (e1 - e0) - given
-        # the interface energy the ledger shows (the last step's) owes the jump's change
-        # until the next step recomputes it
-        self.iout[itf.U_IFACE] += (e1 - e0) + given
-        pl.ledger[P_STRAIN] = strain
+    def clock(self) -> float:
+        return self.dem.time
 
-    def _shear_the_interface(self, du):
-        """The platen jump's tangential motion of the face under each contact, put into the
-        shear springs at once (us -= du_face . t): the frozen platen has no velocity."""
-        sim, pl, it = self.dem, self.pl, self.iface
-        a, b, s, nx, ny, _ = itf.contact_frames(sim.q, it["p"], it["face"], pl.face_start, pl.face_sign, pl.fX0,
-                                                pl.fowner, pl.q, pl.q0)
-        d = du.reshape(-1, 2).T
-        oa, ob = pl.fowner[a], pl.fowner[b]
-        ex = (1.0 - s) * d[0, oa] + s * d[0, ob]
-        ey = (1.0 - s) * d[1, oa] + s * d[1, ob]
-        shear = it["kind"] != itf.FRICTIONLESS
-        it["us"][shear] -= (ex * -ny + ey * nx)[shear]
-
-    def _interface_state(self):
-        """Energy of the interface springs [J] and their forces on the particles (3, N) at
-        the present positions, without taking a step; shear springs over the Coulomb cap
-        (or of contacts that opened) are capped now, their loss booked as interface
-        friction."""
-        sim, pl = self.dem, self.pl
-        out = self.iout.copy()
-        f = np.zeros_like(sim.f)
-        itf.interface_forces(sim.q, sim.v, f, sim.r, pl.q, pl.q0, pl.v, np.zeros_like(pl.f), self._interface(),
-                             self.mu_i, 0.0, out)
-        self.iout[itf.D_IFACE] = out[itf.D_IFACE]
-        return float(out[itf.U_IFACE]), f
-
-    def run(self, steps=None, *, until=None, record_every=0, callback=None, progress=None):
-        """Advance `steps` steps, or until the simulated time `until` [s]. With record_every
-        = k > 0, the energy terms are recorded every k steps and returned as arrays."""
-        if (steps is None) == (until is None):
-            raise checks.InputError(f"steps={steps!r}, until={until!r}: give exactly one")
-        if steps is None:
-            until = checks.finite("until", until)
-            if until < self.dem.time:
-                raise checks.InputError(f"until={until!r} s is before the run's time {self.dem.time!r} s")
-            steps = int(np.ceil((until - self.dem.time) / self.dt))
-        steps = checks.positive_int("steps", steps, minimum=0)
-        record_every = checks.positive_int("record_every", record_every, minimum=0)
-        chunk = record_every if record_every > 0 else max(steps, 1)
-        rows, done = [], 0
-        while done < steps:
-            n = min(chunk, steps - done)
-            self.advance(n)
-            done += n
-            if record_every > 0:
-                e = self.energy()
-                rows.append({"step": self.dem.step_count, "time": self.dem.time, **e})
-                if callback is not None:
-                    callback(self)
-            if progress is not None:
-                progress.update(n)
-        if record_every > 0:
-            return {k: np.array([row[k] for row in rows]) for k in rows[0]} if rows else {}
-        return None
+    def record(self) -> dict:
+        """A row of the history run() records: step, time and the whole ledger (energy())."""
+        return {"step": self.dem.step_count, "time": self.dem.time, **self.energy()}
 
     def unbalanced_force_ratio(self) -> float:
         d = self.dem.diag

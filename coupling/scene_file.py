@@ -25,8 +25,9 @@ and the allowed range. Example (all sections optional but [packing]):
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
+
+import tomllib
 
 from brittle.checks import InputError
 from brittle.coupling.platens import PlatenSpec

@@ -17,10 +17,46 @@ import numpy as np
 from numba import njit
 
 from brittle.dem.fracture import correct_breaks, drain_bank, release_consistency, separation_kink, softening_update
-from brittle.dem.layout import (BANK, BLOWUP, BLOWUP_FACTOR, D_DAMP, D_FRAC, D_FRIC, DIAG_SIZE,  # noqa: F401
-                        DRIFT_FRACTION, ENERGY_FLOOR, EXACT, MAX_SPEED, RUNAWAY, RUNAWAY_FRACTION, EV_FX, EV_FY, EV_MI, EV_MJ, EV_RELEASED, EV_STORED, EV_X, EV_Y,
-                        FAST, FAST_UPDATE, KINETIC, LEDGER_SIZE, MAX_DRIFT, N_FREE, N_PAIRS, NOT_FINITE, OK, REBUILD,
-                        SOFTENING, SQRT2, SUM_PAIR_FORCE, SUM_UNBALANCED, U_BOND, U_CONTACT, W_EXT)
+from brittle.dem.layout import (  # noqa: F401
+    BANK,
+    BLOWUP,
+    BLOWUP_FACTOR,
+    D_DAMP,
+    D_FRAC,
+    D_FRIC,
+    DIAG_SIZE,
+    DRIFT_FRACTION,
+    ENERGY_FLOOR,
+    EV_FX,
+    EV_FY,
+    EV_MI,
+    EV_MJ,
+    EV_RELEASED,
+    EV_STORED,
+    EV_X,
+    EV_Y,
+    EXACT,
+    FAST,
+    FAST_UPDATE,
+    KINETIC,
+    LEDGER_SIZE,
+    MAX_DRIFT,
+    MAX_SPEED,
+    N_FREE,
+    N_PAIRS,
+    NOT_FINITE,
+    OK,
+    REBUILD,
+    RUNAWAY,
+    RUNAWAY_FRACTION,
+    SOFTENING,
+    SQRT2,
+    SUM_PAIR_FORCE,
+    SUM_UNBALANCED,
+    U_BOND,
+    U_CONTACT,
+    W_EXT,
+)
 
 
 @njit(inline="always", **FAST)

@@ -17,7 +17,6 @@ from numba import njit
 
 from brittle.atomic import atomic_path, write_text
 from brittle.checks import InputError, choice, non_negative, positive, positive_int
-
 from brittle.dem.neighbours import NO_SKIP, as_discs, pairs_kernel, pairs_within
 
 DEFAULT_GAP_FRACTION = 0.05

@@ -15,10 +15,26 @@ from brittle import checks
 from brittle.dem import kernels as kr
 from brittle.dem import static
 from brittle.dem.bonds import Bonds
-from brittle.dem.layout import (BRITTLE, EV_FLT_SIZE, EV_RELEASED, EV_STORED, EV_X, EV_Y, LEDGER_KEYS, SOFTENING,
-                                BondArrays, Boundary, ContactArrays, Controls, Events, Fracture, Particles)
+from brittle.dem.layout import (
+    BRITTLE,
+    EV_FLT_SIZE,
+    EV_RELEASED,
+    EV_STORED,
+    EV_X,
+    EV_Y,
+    LEDGER_KEYS,
+    SOFTENING,
+    BondArrays,
+    Boundary,
+    ContactArrays,
+    Controls,
+    Events,
+    Fracture,
+    Particles,
+)
 from brittle.dem.material import Material
 from brittle.dem.neighbours import pairs_within, skip_lists
+from brittle.dem.protocol import RunProtocol
 
 DOF_INDEX = {"x": 0, "y": 1, "theta": 2}
 BOND_MODELS = {"brittle": BRITTLE, "softening": SOFTENING}
@@ -106,7 +122,7 @@ def relax(sim, advance, ratio, tol, max_steps, check_every, local_damping, min_s
         sim.dt = saved_dt
 
 
-class Simulation:
+class Simulation(RunProtocol):
     """Discs (x, y, r) joined by `bonds`, stepped by the central-difference scheme.
 
     dt: time step (default safety * dt_crit; inf: set later, e.g. by a CoupledRun); it is
@@ -310,29 +326,12 @@ class Simulation:
         self.rebuilds += 1
 
     # ----- stepping -----------------------------------------------------------
-    def run(self, steps: int, *, record_every: int = 0, callback=None, progress=None):
-        """Advance `steps` steps. With record_every = k > 0 the ledger is recorded every
-        k steps and returned as a dict of arrays (plus 'step', 'time').
-        `callback(sim)` is called at every record; `progress` is a tqdm-like object."""
-        checks.positive_int("steps", steps, minimum=0)
-        record_every = checks.positive_int("record_every", record_every, minimum=0)
-        chunk = record_every if record_every > 0 else steps
-        rows = []
-        done = 0
-        while done < steps:
-            n = min(chunk, steps - done)
-            self.advance(n)
-            done += n
-            if record_every > 0:
-                rows.append([self.step_count, self.time, *self.ledger])
-                if callback is not None:
-                    callback(self)
-            if progress is not None:
-                progress.update(n)
-        if record_every > 0:
-            a = np.array(rows).reshape(-1, 2 + kr.LEDGER_SIZE)
-            return {"step": a[:, 0], "time": a[:, 1], **{k: a[:, 2 + i] for i, k in enumerate(LEDGER_KEYS)}}
-        return None
+    def clock(self) -> float:
+        return self.time
+
+    def record(self) -> dict:
+        """A row of the history run() records: step, time and the ledger."""
+        return {"step": self.step_count, "time": self.time, **dict(zip(LEDGER_KEYS, map(float, self.ledger)))}
 
     def kernel_args(self):
         """The named bundles the kernels take (dem.layout): Particles, Boundary, BondArrays,
