@@ -1,4 +1,4 @@
-"""Hexagonal lattice between free edges: interior E_2D, nu_2D against theory-notes.md,
+"""Hexagonal lattice between free edges: interior E_2D, nu_2D against the closed forms of docs/theory.md,
 and the whole specimen's modulus (the free edges' boundary layer). Prints markdown.
 
     .venv/bin/python bench/bench_lattice.py [--n 2000]

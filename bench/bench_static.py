@@ -1,4 +1,4 @@
-"""Static solve against dynamic relaxation on the calibration setup at 6 000 discs (issue 4).
+"""Static solve against dynamic relaxation on the calibration setup at 6 000 discs.
 
 Setup: calibration_scene (coupling.scene): 6 000 equal discs, radius of area fraction 1.0
 in 10 x 10 cm (dem.packing.random_packing, seed 1, as calibration condition 1/3), E = 30

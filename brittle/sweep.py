@@ -89,7 +89,8 @@ def executor(workers: int = 1, scheduler: str | None = None):
     try:
         from dask.distributed import Client
     except ImportError:  # pragma: no cover - the dist extra is installed in CI
-        raise checks.InputError(f"scheduler={scheduler!r} needs dask.distributed: pip install 'brittle[dist]'") from None
+        raise checks.InputError(f"scheduler={scheduler!r} needs dask.distributed: "
+                                "pip install 'brittle[dist]'") from None
     client = Client(scheduler)
     try:
         yield client.get_executor(pure=False)

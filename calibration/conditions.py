@@ -1,4 +1,4 @@
-"""The packings of the five calibration conditions (paper.md section 2) and the held-out set.
+"""The packings of the five calibration conditions (the paper's section 2, docs/theory.md) and the held-out set.
 
 Paper parameters: a W x H = 10 x 10 cm specimen (0.01 m^2). Choices the paper leaves
 open, fixed here:

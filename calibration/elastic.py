@@ -6,7 +6,7 @@ proportional to a common factor c. So: find rho with nu_dem(rho) = nu (Brent's m
 on [1e-3, 1]; nu falls as rho grows), then c = E/E_dem(rho); the calibrated springs are
 kn' = c kn, ks' = c (rho/rho_0) ks (rho_0 = G/E, the baseline ratio), interface
 springs times c. nu and E are measured as in calibration.energy (interior affine
-strain). A lattice closed form to compare with (theory-notes): hexagonal, plane strain,
+strain). A lattice closed form to compare with (docs/theory.md, 'Closed forms'): hexagonal, plane strain,
 ks = kn (1 - 4 nu), kn = E t / (sqrt3 (1 + nu)(1 - 2 nu)); nu <= 0.25 needs ks >= 0.
 A target outside nu_dem([1e-3, 1]) is reported as unreachable.
 """

@@ -2,7 +2,7 @@
 
 - paper (Eq. 8): y = a N^b, least squares on log y = log a + b log N; alpha = (a/U_fem) N^b,
   alpha = 1 at N = (U_fem/a)^(1/b);
-- rival (theory-notes: moduli scale with N - N_c): alpha = A / (N - N_c), i.e.
+- rival (docs/theory.md, 'Closed forms': moduli scale with N - N_c): alpha = A / (N - N_c), i.e.
   y = U_fem A / (N - N_c), nonlinear least squares on y (started from the straight line
   1/y = (N - N_c) / (U_fem A)); alpha = 1 at N = N_c + A;
 - extended (calibration.descriptors, two variables: the affine energy U_aff and the

@@ -1,4 +1,4 @@
-"""Back-analysis of the fracture energy G_f (paper.md section 4, steps 1-9).
+"""Back-analysis of the fracture energy G_f (the paper's section 4, docs/theory.md, steps 1-9).
 
 A scene factory builds the particle model for a trial G_f: factory(gf) -> (sim, loaded),
 with the supports, damping and velocity ramp set and `loaded` the particles that the

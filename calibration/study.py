@@ -26,12 +26,19 @@ from brittle import checks
 from brittle.calibration import fits
 from brittle.calibration.conditions import HELDOUT, PackingSpec, condition_specs
 from brittle.calibration.elastic import two_parameter
-from brittle.calibration.energy import (INTERFACES, ReferenceCache, calibration_setup, load_bearing, reference_key, solve_fe,
-                                solve_scene)
-from brittle.sweep import Failed, SweepError, run_tasks
+from brittle.calibration.energy import (
+    INTERFACES,
+    ReferenceCache,
+    calibration_setup,
+    load_bearing,
+    reference_key,
+    solve_fe,
+    solve_scene,
+)
 from brittle.coupling.scene import Pressure
 from brittle.dem.packing import Packing
 from brittle.fem.reference import DEFAULT_ELEMENTS
+from brittle.sweep import Failed, SweepError, run_tasks
 
 FE_WEIGHT = 40_000  # an FE reference takes about as long as a packing of this many discs
 TWO_PARAMETER_SPECS = (0, 2)  # condition 3: hexagonal lattice, random uniform seed 1

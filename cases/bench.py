@@ -1,4 +1,4 @@
-"""`brittle bench`: stepping throughput on the uniaxial-case pack (paper.md section 5).
+"""`brittle bench`: stepping throughput on the uniaxial-case pack (the paper's section 5, docs/theory.md).
 
 The pack: N discs, radii uniform in [0.228, 0.422] mm, in a box of aspect 1:2 scaled
 so that N = 13 097 gives the paper's 5 x 10 cm; bonds at the packing's default gap;

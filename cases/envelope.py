@@ -10,7 +10,8 @@ from brittle.lab.specimens import UCS_PARTICLES
 
 
 def add_parser(sub):
-    p = command(sub, "envelope", run, sweep=True, help="failure envelope of the assembly by biaxial tests, and its band angle")
+    p = command(sub, "envelope", run, sweep=True,
+                help="failure envelope of the assembly by biaxial tests, and its band angle")
     p.add_argument("--seeds", type=int, nargs="+", default=[1])
     p.add_argument("--confinements", type=float, nargs="+", default=[0.0, 1e6, 2e6, 4e6],
                    help="lateral pressures, Pa (default %(default)s)")
@@ -21,7 +22,8 @@ def add_parser(sub):
 
 
 def run(args) -> dict:
-    res = envelope(args.seeds, args.confinements, workers=args.workers, scheduler=args.scheduler, out=args.out, strain_rate=args.strain_rate,
+    res = envelope(args.seeds, args.confinements, workers=args.workers, scheduler=args.scheduler, out=args.out,
+                   strain_rate=args.strain_rate,
                    particles=args.particles, platens=args.platens)
     if not args.json:
         print(table(res))

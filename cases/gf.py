@@ -1,13 +1,13 @@
-"""`brittle gf`: back-analysis of the fracture energy G_f (paper.md section 4, steps 1-9).
+"""`brittle gf`: back-analysis of the fracture energy G_f (the paper's section 4, docs/theory.md, steps 1-9).
 
 Scene (step 1): the double-edge-notched direct-tension specimen of
 cases.size_objectivity, by default 2.5 x 0.25 m, mean radius 20 mm (413 discs a
 packing), notches 0.2 W from both sides (ligament 1.5 m = 7.5 l_ch at G_f = 60: the
 crack localises), top band pulled at 0.01 m/s (about 150 wave transits of H to
 separation), as COPIES independent packings of thickness t/COPIES each (their mean: one
-packing's work of fracture scatters by about 15 % between seeds, the mean of k by
-15 %/sqrt(k)); the other strength inputs (sigma_t = 3 MPa, c = 9 MPa, phi = 30 deg) are
-fixed (step 2). docs/results.md gives the reasons and the measured scatter.
+packing's work of fracture scatters between seeds, the mean of k packings by 1/sqrt(k) of
+that); the other strength inputs (sigma_t = 3 MPa, c = 9 MPa, phi = 30 deg) are fixed
+(step 2). docs/results.md gives the reasons and the scatter.
 Bond model: the softening bond by default, because its dissipation G_f A_c per
 separated bond makes W_c grow smoothly with G_f; 'correction' (the paper's
 kinetic-energy correction, undamped) is the alternative, whose work depends on G_f only
@@ -51,7 +51,8 @@ from brittle.lab.specimens import Specimen
 
 
 def add_parser(sub):
-    p = command(sub, "gf", run, sweep=True, help="back-analysis of the fracture energy G_f", description=__doc__.splitlines()[0])
+    p = command(sub, "gf", run, sweep=True, help="back-analysis of the fracture energy G_f",
+                description=__doc__.splitlines()[0])
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--experiment", help="CSV of displacement (m), force (N per m of thickness)")
     src.add_argument("--synthetic-gf", type=float, help="make the experiment by a run with this G_f (J/m^2)")

@@ -59,7 +59,8 @@ def run_part(part: str, args: list, out: Path) -> dict:
 
 
 def _row(name, ours, paper, fmt="{:.4g}"):
-    f = (lambda v: "–" if v is None else (fmt.format(v) if isinstance(v, (int, float)) else str(v)))
+    def f(v):
+        return "–" if v is None else (fmt.format(v) if isinstance(v, (int, float)) else str(v))
     return f"| {name} | {f(ours)} | {f(paper)} |"
 
 

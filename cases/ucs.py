@@ -21,7 +21,8 @@ def add_parser(sub):
     p.add_argument("--platens", choices=("none", "steel"), default="none",
                    help="none: the paper's normal constraints; steel: FE platens with friction")
     p.add_argument("--particles", type=int, default=UCS_PARTICLES)
-    p.add_argument("--strain-rate", type=float, default=STRAIN_RATE, help="axial strain rate, 1/s (default %(default)g)")
+    p.add_argument("--strain-rate", type=float, default=STRAIN_RATE,
+                   help="axial strain rate, 1/s (default %(default)g)")
     p.add_argument("--strain-limit", type=float, default=1.2e-3, help="stop at this axial strain")
     p.add_argument("--local-damping", type=float, default=0.7, help="Cundall coefficient (default %(default)g)")
     p.add_argument("--platen-friction", type=float, default=None,
@@ -64,7 +65,8 @@ def run(args) -> dict:
     if args.seeds or args.replicas != 1:
         seed = kw.pop("seed")
         seeds = args.seeds or [seed]
-        res = ensemble(seeds, replicas=args.replicas, strain_rate=args.strain_rate, check_rate=args.check_rate, scheduler=args.scheduler,
+        res = ensemble(seeds, replicas=args.replicas, strain_rate=args.strain_rate, check_rate=args.check_rate,
+                       scheduler=args.scheduler,
                        workers=args.workers, out=args.out, **kw)
         if not args.json:
             for k in ("seeds", "peak_stress_mean", "peak_stress_sd", "band_within_10_deg", "direction_within_10_deg",

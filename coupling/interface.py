@@ -6,7 +6,7 @@ sign -1: the top platen's bottom face). For disc p over edge (a, b) at the param
 of its foot point: gap g = (x_p - x_a).n - r_p, opening delta = g - g0 (g0: the gap at
 installation, so the interface starts stress-free like the bonds), tangential slip
 increment dus = [(v_p - v_e).t - r_p w_p] dt with t = z x n and v_e = (1-s) v_a + s v_b.
-Spring stiffness (design.md): kn = E A / r with A = 2 r t, i.e. kn = 2 E t; ks = (G/E) kn.
+Spring stiffness (docs/theory.md, 'Conventions'): kn = E A / r with A = 2 r t, i.e. kn = 2 E t; ks = (G/E) kn.
 Kinds: 'frictionless' (compression only, no tangential force), 'frictional' (compression
 only, Coulomb cap mu Fn), 'bonded' (tension and shear springs, never released).
 Forces: on the disc F = Fn n + Fs t with Fn = -kn delta, Fs = -ks us, moment -r_p Fs;

@@ -24,7 +24,7 @@ SIDES = ("bottom", "top")
 
 @dataclass(frozen=True)
 class PlatenSpec:
-    """Steel platen defaults of design.md: as wide as the specimen, 2 cm thick. Models:
+    """Steel platen defaults (docs/theory.md, 'Conventions'): as wide as the specimen, 2 cm thick. Models:
     'fe-dynamic' (explicit, lumped mass: the ledger closes), 'fe-static' (equilibrium by a
     Newton step after each particle step: cheaper per step for stiff platens, its ledger
     carries a loading-rate error), 'rigid'. Static solves use K whatever the model."""

@@ -40,7 +40,8 @@ class QuasiStaticPlatens:
         u_old = pl.displacement[:2].T.ravel()
         du = np.zeros_like(u_old)
         # the prescribed motion over the chunk's steps, each at its own ramp factor
-        moved = sum(kr.ramp_factor(s, self.ramp_steps) for s in range(self.dem.step_count - nsteps, self.dem.step_count))
+        moved = sum(kr.ramp_factor(s, self.ramp_steps)
+                    for s in range(self.dem.step_count - nsteps, self.dem.step_count))
         du[held] = pl.vpres[:2].T.ravel()[held] * self.dt * moved
         rhs = f_if + fl - pl.K @ u_old
         du[free] = self._qs_solver.solve(rhs[free] - self._qs_A_fp @ du[held])

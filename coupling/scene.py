@@ -72,7 +72,7 @@ class Scene:
         checks.positive("shear_calibration", self.shear_calibration)
         checks.non_negative("confinement", self.confinement)
 
-    def build(self) -> "CoupledRun":
+    def build(self) -> CoupledRun:
         return CoupledRun(self)
 
 

@@ -73,7 +73,8 @@ def _check(section, key, value, where):
     if typ is float and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if not isinstance(value, typ) or (typ is int and isinstance(value, bool)):
-        raise InputError(f"{name}={value!r} must be a {typ.__name__}" + (f" in {unit}" if isinstance(unit, str) and unit else ""))
+        raise InputError(f"{name}={value!r} must be a {typ.__name__}"
+                         + (f" in {unit}" if isinstance(unit, str) and unit else ""))
     if isinstance(unit, tuple):
         if value not in unit:
             raise InputError(f"{name}={value!r} is not one of {', '.join(map(repr, unit))}")
@@ -144,7 +145,8 @@ def scene_from_file(path) -> tuple[Scene, dict]:
     load = cfg.get("loading", {})
     kind = load.get("type", "pressure")
     value = load.get("value", 1e6)
-    loading = (Pressure if kind == "pressure" else Velocity)(value, load.get("ramp_steps", 0), load.get("ramp_time", 0.0))
+    loading = (Pressure if kind == "pressure" else Velocity)(value, load.get("ramp_steps", 0),
+                                                             load.get("ramp_time", 0.0))
     run = cfg.get("run", {})
     iface = cfg.get("interface", {})
     scene = Scene(_packing(cfg["packing"], Path(path).parent), mat, stiffness=bonds.get("stiffness", "baseline"),

@@ -2,7 +2,7 @@
 
 A bond joins discs i < j whose surface gap d - r_i - r_j is at most the gap
 tolerance when bonds are installed. Its reference length L0 is the distance at
-installation (stress-free, also for overlapping packings). Geometry (design.md):
+installation (stress-free, also for overlapping packings). Geometry (docs/theory.md, 'Conventions'):
 bond area A_c = 2 r_s t, nominal length L = r_i + r_j. The contact point divides
 the bond in the ratio r_i : r_j, so the lever arms are l_i = d r_i/(r_i + r_j) and
 l_j = d r_j/(r_i + r_j) (they sum to d: a rigid rotation strains no bond).

@@ -1,5 +1,5 @@
 """Fracture energy at bond breaks: the paper's kinetic-energy correction with a bank,
-and the linear-softening bond (paper.md section 3, theory-notes 'Energy of a breaking bond').
+and the linear-softening bond (the paper's section 3; docs/theory.md, 'Fracture energy').
 
 Correction (per break, on request): the residual dE = G_f A_c - E_r (E_r: elastic energy
 the break released) is charged to fracture dissipation at once. dE > 0 is taken from the

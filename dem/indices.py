@@ -1,4 +1,4 @@
-"""Fracture indices (paper §5, and the project's reading of it; theory-notes "Crack statistics").
+"""Fracture indices (the paper's section 5 and the project's reading of it: docs/theory.md, 'Fracture indices').
 
 Pure functions on plain arrays, so each is testable on synthetic crack fields:
 break positions (x, y), areas A_k and modes (1 tensile, 2 shear) from a BreakRecord,

@@ -3,7 +3,7 @@
 Arrays are structures of arrays: q, v, f, m have shape (3, n) with rows x, y, theta
 (generalised coordinates, velocities at half steps, forces/moments, mass/inertia).
 
-Pair kinematics (design.md): n = (x_j - x_i)/d, t = (-n_y, n_x), normal opening
+Pair kinematics (docs/theory.md, 'Conventions'): n = (x_j - x_i)/d, t = (-n_y, n_x), normal opening
 dn = d - L0 (> 0 in tension), shear increment dus = [(v_j - v_i).t - l_i w_i - l_j w_j] dt
 with lever arms l_i = d r_i/(r_i + r_j), l_j = d - l_i. Forces: Fn = kn dn, Fs = ks us;
 on i: +(Fn n + Fs t), on j: the opposite; moments l_i Fs on i and l_j Fs on j
@@ -124,7 +124,8 @@ def _frictional(dn, us, dus, kn, ks, mu):
 
 @njit(**FAST)
 def bond_forces(P, B, model, mu, dt, step, measure, EV, ledger, diag):
-    """Add bond forces to P.f (P: Particles, B: BondArrays, EV: Events); break bonds that reach their strength; broken bonds act
+    """Add bond forces to P.f (P: Particles, B: BondArrays, EV: Events); break bonds that
+    reach their strength; broken bonds act
     as frictional contacts with zero-force distance L0. Strengths as forces: tensile
     f_t = sigma_t A_c, Mohr-Coulomb |Fs| < f_c - Fn tan(phi) with f_c = c A_c (Fn > 0 in
     tension). The stored energies (ledger U_BOND, U_CONTACT) and the force sum (diag

@@ -141,7 +141,7 @@ class Packing:
         return write_text(path, head + body + "\n")
 
     @classmethod
-    def load(cls, path) -> "Packing":
+    def load(cls, path) -> Packing:
         """Read a packing written by ``save`` (.npz or .csv); malformed CSV lines are refused by number."""
         path = Path(path)
         kind = choice("path suffix", path.suffix.lower(), (".npz", ".csv"))
@@ -507,7 +507,8 @@ def _lattice(n, width, height, radius, shift, pitch, name) -> Packing:
         radius = positive("radius", radius)
         if 2.0 * radius > min(width, height):
             raise InputError(
-                f"radius={radius!r} does not fit the box {width:g}×{height:g}: it must be <= {0.5 * min(width, height):g}"
+                f"radius={radius!r} does not fit the box {width:g}×{height:g}: "
+                f"it must be <= {0.5 * min(width, height):g}"
             )
     kmax = int(3.0 * math.sqrt(n * max(width, height) / min(width, height))) + 3
     k = np.arange(1, kmax + 1, dtype=np.float64)

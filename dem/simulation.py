@@ -216,7 +216,7 @@ class Simulation(RunProtocol):
         elif np.isfinite(self.dt_crit):
             self.dt = self.damped_dt_crit * checks.in_range("safety", safety, 0.0, 1.0, lo_open=True)
         elif dt is None:
-            self.dt  # no time scale: refused now with the reason
+            _ = self.dt  # no time scale: the property refuses now, with the reason
 
     @property
     def dt(self) -> float:

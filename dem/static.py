@@ -3,7 +3,7 @@
 Linearised about the stress-free reference, bond b contributes
 K_b = kn B_n^T B_n + ks B_s^T B_s on the DOFs (u_i, v_i, th_i, u_j, v_j, th_j) with
 B_n = [-n, 0, n, 0] and B_s = [-t, -l_i, t, -l_j]: the exact tangent of the explicit
-model at zero load (design.md kinematics). DOF 3p + k is component k of particle p.
+model at zero load (docs/theory.md, 'Conventions'). DOF 3p + k is component k of particle p.
 """
 from __future__ import annotations
 

@@ -18,7 +18,7 @@ from brittle.fem.elasticity import PlaneElasticity, edge_pressure_forces
 from brittle.fem.mesh import Layer, mesh_layers
 
 STEEL_E, STEEL_NU, STEEL_RHO = 210e9, 0.3, 7850.0
-STEEL_THICKNESS = 0.02  # the platens' default thickness [m] (design.md)
+STEEL_THICKNESS = 0.02  # the platens' default thickness [m] (docs/theory.md, 'Conventions')
 SIDES = ("bottom", "top")
 TIME_STEP_METHODS = ("eigsh", "gershgorin")
 

@@ -1,5 +1,5 @@
 """Uniaxial compression of the paper's specimen with fracture statistics
-(paper.md section 5, Figs. 5-6).
+(the paper's section 5, docs/theory.md, Figs. 5-6).
 
 Specimen 5 cm x 10 cm, 13 097 discs, radii uniform in [0.228, 0.422] mm, rho 2500,
 E 30 GPa, nu 0.22, sigma_t = c = 3 MPa, phi = 30 deg. Loading: bottom particles held
@@ -42,10 +42,9 @@ from brittle.fem.reference import analytic_energy
 from brittle.lab.paper import PAPER, UCS_FRACTURE
 from brittle.lab.specimens import UCS_MATERIAL, UCS_PARTICLES, ucs_pack
 
-# default axial strain rate [1/s]: at 0.1 /s halving the rate lowered the peak in every
-# one of five packings (mean -1.7 %), a rate effect; from 0.05 /s down the changes take
-# both signs (+0.7 %, -1 % mean) and the band lies within 10 deg of Mohr-Coulomb in 5 of 5
-# (docs/results.md, "Loading rate")
+# default axial strain rate [1/s]: slow enough that halving it changes a packing's expected
+# peak by no more than its scatter (the quasi-static check, brittle ucs --check-rate;
+# docs/results.md, "Replicas and the quasi-static check")
 STRAIN_RATE = 0.025
 
 
@@ -418,7 +417,8 @@ def analyse(out, widths=(1, 2, 4, 8, 16)) -> dict:
         m, pen = state(s)
         x, y, a, mode = br["x"][m], br["y"][m], br["area"][m], br["mode"][m]
         c, sh = pen.cutting, mode == BROKEN_SHEAR
-        return {"step": int(s), "strain": float(np.interp(s, step, strain)), "stress": float(np.interp(s, step, stress)),
+        return {"step": int(s), "strain": float(np.interp(s, step, strain)),
+                "stress": float(np.interp(s, step, stress)),
                 "fracture_degree": float(a.sum() / bonds.area.sum()),
                 "band_angle_deg": {f"{w:g}d": indices.band_angle(x, y, a, w * d) for w in widths},
                 "cut_band_angle_deg": {f"{w:g}d": indices.band_angle(x[c], y[c], a[c], w * d) for w in widths},

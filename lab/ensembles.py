@@ -21,7 +21,7 @@ SEED_COLUMNS = ("seed", "replica", "safety", "peak_stress", "strain_at_peak", "r
 
 # replica k of a packing runs at the time-step fraction safety (1 - REPLICA_STEP k): an
 # immaterial change (the leapfrog's error moves by ~1e-3 of itself) that samples where a
-# chaotic break cascade goes (docs/results.md, "Session 4: replicas")
+# chaotic break cascade goes (docs/results.md, "Replicas and the quasi-static check")
 REPLICA_STEP = 5e-4
 
 
@@ -133,7 +133,8 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
     cases = [dict(kw, seed=s, replica=k, safety=replica_safety(safety, k), strain_rate=r,
                   out=(Path(out) / f"seed_{s}") if out and r == strain_rate and k == 0 else None)
              for r in rates for s in seeds for k in range(replicas)]
-    runs = sweep(_ucs_case, cases, workers, scheduler=scheduler, weights=[1.0 / c["strain_rate"] for c in cases], desc="ucs runs")
+    runs = sweep(_ucs_case, cases, workers, scheduler=scheduler, weights=[1.0 / c["strain_rate"] for c in cases],
+                 desc="ucs runs")
     n = len(seeds) * replicas
     rows = runs[:n]
     peaks = np.array([r["peak_stress"] for r in rows])

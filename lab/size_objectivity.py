@@ -1,5 +1,5 @@
-"""Size objectivity of the fracture energy (paper.md section 3, theory-notes 'Energy of a
-breaking bond'): a notched direct-tension specimen at several resolutions and bond models.
+"""Size objectivity of the fracture energy (the paper's section 3; docs/theory.md,
+'Fracture energy' and 'Closed forms'): a notched direct-tension specimen at several resolutions and bond models.
 
 Specimen W x H (default 2.5 x 1.0 m, t = 1 m; see Specimen for why it is that large):
 random packing of discs with mean radius r (radii uniform, std/mean = 0.15), area
@@ -177,7 +177,8 @@ def study(radii=RADII, models=tuple(MODELS), velocity: float = VELOCITY, *, spec
     cases = [dict(radius=r, model=m, velocity=velocity, **common) for m in models for r in radii]
     slow = [dict(radius=radii[0], model=m, velocity=0.5 * velocity, **common) for m in models] if rate_check else []
     runs = cases + slow
-    rows = sweep(_measure_case, runs, workers, scheduler=scheduler, weights=[1.0 / (c["radius"] ** 3 * c["velocity"]) for c in runs],
+    rows = sweep(_measure_case, runs, workers, scheduler=scheduler,
+                 weights=[1.0 / (c["radius"] ** 3 * c["velocity"]) for c in runs],
                    desc="size objectivity")
     main, halved = rows[:len(cases)], rows[len(cases):]
     pairs = [(next(r for r in main if r["model"] == s["model"] and r["radius"] == s["radius"]), s) for s in halved]

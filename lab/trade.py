@@ -1,8 +1,8 @@
-"""`brittle bench --trade`: the speed-accuracy trade, measured (issue: the whole study).
+"""`brittle bench --trade`: the speed-accuracy trade, measured.
 
 Each fidelity preset, and each knob alone changed from the `accurate` setting, is run
 on two reduced cases and compared with the `accurate` run:
-- uniaxial compression of a 3000-disc specimen (cases.ucs): peak stress, strain at
+- uniaxial compression of a 3000-disc specimen (lab.compression): peak stress, strain at
   peak, D at P1 and the band angle;
 - the calibration energy of one condition-1 packing between steel platens
   (coupling.scene): U_dem by dynamic relaxation or the static solve, against the
@@ -103,7 +103,8 @@ def trade(out) -> dict:
 
 
 def table(rows) -> str:
-    f = (lambda v: "–" if v is None else (f"{v:.3g}" if isinstance(v, float) else str(v)))
+    def f(v):
+        return "–" if v is None else (f"{v:.3g}" if isinstance(v, float) else str(v))
     lines = ["| case | knob | value | platens | wall (s) | peak stress err | strain@peak err | D err "
              "| band angle err (deg) | energy err |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
