@@ -53,7 +53,7 @@ from brittle.lab.specimens import Specimen
 def add_parser(sub):
     p = command(sub, "gf", run, sweep=True, help="back-analysis of the fracture energy G_f",
                 description=__doc__.splitlines()[0])
-    src = p.add_mutually_exclusive_group(required=True)
+    src = p.add_mutually_exclusive_group()  # one of them: run() says so
     src.add_argument("--experiment", help="CSV of displacement (m), force (N per m of thickness)")
     src.add_argument("--synthetic-gf", type=float, help="make the experiment by a run with this G_f (J/m^2)")
     p.add_argument("--trials", type=float, nargs="+", help="trial G_f values (J/m^2)")
@@ -116,6 +116,8 @@ def plot(path, res, curve: Curve):
 
 def run(args) -> dict:
     t0 = time.perf_counter()
+    if args.experiment is None and args.synthetic_gf is None:
+        raise checks.InputError("no experiment: give --experiment CSV (a measured curve) or --synthetic-gf VALUE")
     specimen = replace(Specimen(), width=checks.positive("width", args.width),
                        height=checks.positive("height", args.height),
                        notch=args.notch,

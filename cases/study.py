@@ -3,40 +3,44 @@
 Parts: the FE reference (`brittle reference`), the five calibration conditions and the
 alpha law (`brittle calibrate`), the uniaxial compression with its fracture indices
 (`brittle ucs`), the G_f back-analysis on a synthetic experiment (`brittle gf`). Each part
-runs as its subcommand with the arguments of the chosen fidelity (FIDELITY) and writes
-under --out/<part>/; the report (report.md, with the figures) and study.json (the JSON
-of every part) set each result beside the paper's.
+runs as its command's procedure, with that command's defaults and the options of the
+chosen fidelity (FIDELITY), and writes under --out/<part>/; the report (report.md, with
+the figures) and study.json (the JSON of every part) set each result beside the paper's.
 """
 from __future__ import annotations
 
+import argparse
+import importlib
 import sys
 import time
 from pathlib import Path
 
 from brittle import checks
 from brittle.atomic import write_json, write_text
+from brittle.cases.cli import SUBCOMMANDS
 from brittle.cases.contract import command
 from brittle.lab.paper import PAPER
 
-# the knobs that cost time, per fidelity: subcommand arguments of each part
+# the knobs that cost time, per fidelity: options of each part's command (their
+# command-line names with '_' for '-'); everything else keeps the command's default
 FIDELITY = {
     "fast": {
-        "reference": ["--elements", "20000"],
-        "calibrate": ["--conditions", "2,3,4", "--no-heldout", "--elements", "20000", "--two-parameter-nu", "0"],
-        "ucs": ["--particles", "3000", "--strain-rate", "0.4"],
-        "gf": ["--synthetic-gf", "60", "--n-trials", "3", "--copies", "16"],
+        "reference": {"elements": 20000},
+        "calibrate": {"conditions": "2,3,4", "heldout": False, "elements": 20000, "two_parameter_nu": 0.0},
+        "ucs": {"particles": 3000, "strain_rate": 0.4},
+        "gf": {"synthetic_gf": 60.0, "n_trials": 3, "copies": 16},
     },
     "balanced": {
-        "reference": ["--elements", "91612"],
-        "calibrate": [],
-        "ucs": ["--particles", "13097", "--strain-rate", "0.025"],
-        "gf": ["--synthetic-gf", "60", "--copies", "32"],  # about 25 s; the default 128 copies: 2.5-3.5 min
+        "reference": {"elements": 91612},
+        "calibrate": {},
+        "ucs": {"particles": 13097, "strain_rate": 0.025},
+        "gf": {"synthetic_gf": 60.0, "copies": 32},  # about 25 s; the default 128 copies: 2.5-3.5 min
     },
     "accurate": {
-        "reference": ["--elements", "183224"],
-        "calibrate": ["--relax-check", "3"],
-        "ucs": ["--particles", "13097", "--strain-rate", "0.0125", "--check-rate"],
-        "gf": ["--synthetic-gf", "60", "--n-trials", "7"],
+        "reference": {"elements": 183224},
+        "calibrate": {"relax_check": 3},
+        "ucs": {"particles": 13097, "strain_rate": 0.0125, "check_rate": True},
+        "gf": {"synthetic_gf": 60.0, "n_trials": 7},
     },
 }
 PARTS = ("reference", "calibrate", "ucs", "gf")
@@ -48,10 +52,23 @@ def add_parser(sub):
     p.add_argument("--parts", default=",".join(PARTS), help="comma-separated subset of " + ",".join(PARTS))
 
 
-def run_part(part: str, args: list, out: Path) -> dict:
-    from brittle.cases.cli import build_parser
+def part_options(part: str, options: dict, out: Path) -> argparse.Namespace:
+    """The options of a part's command: its defaults, with `options` (FIDELITY) and its
+    output folder out/part set; an option the command does not have is refused."""
+    parser = argparse.ArgumentParser()
+    importlib.import_module(SUBCOMMANDS[part]).add_parser(parser.add_subparsers(dest="command"))
+    ns = parser.parse_args([part])
+    for key, value in options.items():
+        if not hasattr(ns, key):
+            raise checks.InputError(f"study part {part!r} has no option {key!r}")
+        setattr(ns, key, value)
+    ns.out = str(out / part)
+    return ns
 
-    ns = build_parser().parse_args([part, *args, "--out", str(out / part)])
+
+def run_part(part: str, options: dict, out: Path) -> dict:
+    """The part's command procedure (its func) on part_options."""
+    ns = part_options(part, options, out)
     t0 = time.perf_counter()
     res = ns.func(ns)
     res.setdefault("wall_time", time.perf_counter() - t0)
