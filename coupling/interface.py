@@ -19,7 +19,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from brittle.dem.kernels import FAST, slip_loss
+from brittle.dem.kernels import FAST, coulomb_cap, slip_loss
 
 KINDS = ("frictionless", "frictional", "bonded")
 FRICTIONLESS, FRICTIONAL, BONDED = range(3)
@@ -100,13 +100,10 @@ def interface_forces(q, v, f, r, pq, pq0, pv, pf, I, mu, dt, out):
         if kind == FRICTIONLESS:
             su = 0.0
         else:
+            if kind == FRICTIONAL:
+                su, slip = coulomb_cap(ks[c], us[c], su, mu * fn)
+                lost += slip
             fs = -ks[c] * su
-            if kind == FRICTIONAL and abs(fs) > mu * fn:
-                cap = mu * fn
-                capped = -cap / ks[c] if fs > 0 else cap / ks[c]
-                lost += slip_loss(ks[c], us[c], su, capped)
-                su = capped
-                fs = -ks[c] * su
         us[c] = su
         u += 0.5 * (kn[c] * delta * delta + ks[c] * su * su)
         fx = fn * nx + fs * tx

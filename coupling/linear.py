@@ -63,11 +63,7 @@ class LinearSystem:
         Bn, Bt, dofs = self._interface_operators(n3, reference)
         it = self.iface
         ks = it["ks"] * (it["kind"] != itf.FRICTIONLESS)
-        vals = (it["kn"][:, None, None] * Bn[:, :, None] * Bn[:, None, :]
-                + ks[:, None, None] * Bt[:, :, None] * Bt[:, None, :])
-        rows = np.repeat(dofs[:, :, None], 7, axis=2)
-        cols = np.repeat(dofs[:, None, :], 7, axis=1)
-        return rows.ravel(), cols.ravel(), vals.ravel()
+        return static.spring_triplets(Bn, Bt, it["kn"], ks, dofs)
 
     # ----- static solve -------------------------------------------------------
     def solve_static(self) -> dict:

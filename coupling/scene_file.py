@@ -30,31 +30,36 @@ from pathlib import Path
 import tomllib
 
 from brittle.checks import InputError
+from brittle.coupling.interface import KINDS
+from brittle.coupling.platens import MODELS as PLATEN_MODELS
 from brittle.coupling.platens import PlatenSpec
 from brittle.coupling.scene import Pressure, Scene, Velocity
+from brittle.dem.bonds import STIFFNESS_RULES
 from brittle.dem.material import Material
-from brittle.dem.packing import Packing, hex_lattice, random_packing, square_lattice
+from brittle.dem.packing import METHODS, Packing, hex_lattice, random_packing, square_lattice
+from brittle.dem.simulation import BOND_MODELS
 
 INF = math.inf
+GENERATORS = ("random", "hex", "square")  # random_packing, hex_lattice, square_lattice
 # section -> key -> (type, low, high, unit or the allowed choices)
 SCHEMA = {
-    "packing": {"file": (str, None, None, "path"), "generator": (str, None, None, ("random", "hex", "square")),
+    "packing": {"file": (str, None, None, "path"), "generator": (str, None, None, GENERATORS),
                 "n": (int, 1, 5_000_000, ""), "width": (float, 1e-5, 100.0, "m"), "height": (float, 1e-5, 100.0, "m"),
                 "radius": (float, 1e-7, 1.0, "m"), "std": (float, 0.0, 1.0, "m"), "seed": (int, 0, 2**32 - 1, ""),
-                "method": (str, None, None, ("uniform", "grid-jitter"))},
+                "method": (str, None, None, METHODS)},
     "material": {"E": (float, 1e6, 1e13, "Pa"), "nu": (float, -0.99, 0.499, ""), "rho": (float, 1.0, 1e5, "kg/m^3"),
                  "thickness": (float, 1e-6, 100.0, "m"), "tensile_strength": (float, 1e-3, INF, "Pa"),
                  "cohesion": (float, 1e-3, INF, "Pa"), "friction_angle": (float, 0.0, 89.9, "deg"),
                  "contact_friction": (float, 0.0, 10.0, ""), "fracture_energy": (float, 0.0, 1e7, "J/m^2")},
-    "bonds": {"stiffness": (str, None, None, ("baseline", "coordination")), "calibration": (float, 1e-6, 1e6, ""),
+    "bonds": {"stiffness": (str, None, None, STIFFNESS_RULES), "calibration": (float, 1e-6, 1e6, ""),
               "shear_calibration": (float, 1e-6, 1e6, ""),
-              "gap": (float, -1.0, 1.0, "m"), "model": (str, None, None, ("brittle", "softening")),
+              "gap": (float, -1.0, 1.0, "m"), "model": (str, None, None, tuple(BOND_MODELS)),
               "fracture_correction": (bool, None, None, "")},
-    "platens": {"model": (str, None, None, ("fe-static", "fe-dynamic", "rigid", "none")),
+    "platens": {"model": (str, None, None, PLATEN_MODELS + ("none",)),
                 "thickness": (float, 1e-5, 10.0, "m"), "E": (float, 1e6, 1e15, "Pa"),
                 "nu": (float, -0.99, 0.499, ""), "rho": (float, 1.0, 1e6, "kg/m^3"),
                 "elements_along_width": (int, 2, 100_000, "")},
-    "interface": {"kind": (str, None, None, ("frictionless", "frictional", "bonded")),
+    "interface": {"kind": (str, None, None, KINDS),
                   "friction": (float, 0.0, 10.0, "")},
     "loading": {"type": (str, None, None, ("pressure", "velocity")), "value": (float, -1e10, 1e10, "Pa or m/s"),
                 "ramp_steps": (int, 0, 10**9, "steps"), "ramp_time": (float, 0.0, 1e6, "s"),

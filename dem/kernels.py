@@ -100,6 +100,16 @@ def slip_loss(ks, us, trial, s):
 
 
 @njit(inline="always", **FAST)
+def coulomb_cap(ks, us, trial, cap):
+    """A Coulomb-capped shear spring's displacement and the energy its slip dissipates:
+    (trial, 0) while ks |trial| <= cap, else (sgn(trial) cap/ks, slip_loss)."""
+    if abs(ks * trial) > cap:
+        capped = cap / ks if trial > 0 else -cap / ks
+        return capped, slip_loss(ks, us, trial, capped)
+    return trial, 0.0
+
+
+@njit(inline="always", **FAST)
 def _frictional(dn, us, dus, kn, ks, mu):
     """Compression-only normal spring and Coulomb-capped shear spring, from the stored
     shear displacement us and this step's increment dus (trial s* = us + dus, capped to
@@ -109,16 +119,9 @@ def _frictional(dn, us, dus, kn, ks, mu):
     """
     if dn >= 0.0:
         return 0.0, 0.0, 0.0, 0.0, slip_loss(ks, us, us + dus, 0.0)
-    s = us + dus
     fn = kn * dn
+    s, lost = coulomb_cap(ks, us, us + dus, -mu * fn)
     fs = ks * s
-    cap = -mu * fn
-    lost = 0.0
-    if abs(fs) > cap:
-        capped = cap / ks if fs > 0 else -cap / ks
-        lost = slip_loss(ks, us, s, capped)
-        s = capped
-        fs = ks * s
     return fn, fs, s, 0.5 * (kn * dn * dn + ks * s * s), lost
 
 

@@ -28,14 +28,23 @@ def pair_operators(x, y, i, j, ratio_i):
     return Bn, Bs, dofs
 
 
+def spring_triplets(Bn, Bs, kn, ks, dofs):
+    """COO triplets (rows, cols, values) of sum_b kn B_n^T B_n + ks B_s^T B_s for rows B_n,
+    B_s (m x w) on the DOFs `dofs` (m x w): springs of any width w (pairs 6, a disc on a
+    platen edge 7)."""
+    w = dofs.shape[1]
+    vals = kn[:, None, None] * Bn[:, :, None] * Bn[:, None, :] + ks[:, None, None] * Bs[:, :, None] * Bs[:, None, :]
+    rows = np.repeat(dofs[:, :, None], w, axis=2)
+    cols = np.repeat(dofs[:, None, :], w, axis=1)
+    return rows.ravel(), cols.ravel(), vals.ravel()
+
+
 def spring_stiffness(n_particles, x, y, i, j, ratio_i, kn, ks) -> sp.csr_matrix:
     """Assemble sum_b kn B_n^T B_n + ks B_s^T B_s (3N x 3N, symmetric)."""
     Bn, Bs, dofs = pair_operators(x, y, i, j, ratio_i)
-    vals = kn[:, None, None] * Bn[:, :, None] * Bn[:, None, :] + ks[:, None, None] * Bs[:, :, None] * Bs[:, None, :]
-    rows = np.repeat(dofs[:, :, None], 6, axis=2)
-    cols = np.repeat(dofs[:, None, :], 6, axis=1)
+    rows, cols, vals = spring_triplets(Bn, Bs, kn, ks, dofs)
     N = 3 * n_particles
-    return sp.coo_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(N, N)).tocsr()
+    return sp.coo_matrix((vals, (rows, cols)), shape=(N, N)).tocsr()
 
 
 def pair_energies(u, x, y, i, j, ratio_i, kn, ks):
