@@ -43,7 +43,7 @@ import time  # noqa: E402
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
-from machine import clock, load, revision, since, uptime  # noqa: E402
+from machine import clock, load, print_table, revision, since, uptime  # noqa: E402
 
 from brittle.cases.bench import loaded_scene  # noqa: E402
 from brittle.coupling.platens import PlatenSpec  # noqa: E402
@@ -193,16 +193,15 @@ def main(argv=None):
         sizes = [n for n in DYNAMIC_N if args.min_n <= n <= args.max_n]
         rows = dynamic(sizes, args.random_max, args.repeats, not args.no_extra_hex)
         out["dynamic"] = rows
-        print("\n### Time per explicit step against N (brittle bench scene)\n")
-        print("| N | packing | bonds | bonds/N | steps | wall ms/step | CPU ms/step (min) | CPU ns per bond-step | "
-              "bond-updates/CPU-s | particle-steps/CPU-s | contact rebuilds | load before → after |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-        for r in rows:
-            print(f"| {r['n']} | {r['kind']} | {r['bonds']} | {r['bonds'] / r['n']:.2f} | {r['steps']} | "
-                  f"{1e3 * r['wall']:.3f} | {1e3 * r['cpu']:.3f} ({1e3 * min(r['cpus']):.3f}) | "
-                  f"{1e9 * r['cpu'] / r['bonds']:.1f} | "
-                  f"{r['bonds'] / r['cpu'] / 1e6:.1f} M | {r['n'] / r['cpu'] / 1e6:.1f} M | {r['rebuilds']} | "
-                  f"{r['loads'][0]} → {r['loads'][-1]} |")
+        print_table("Time per explicit step against N (brittle bench scene)",
+                    ["N", "packing", "bonds", "bonds/N", "steps", "wall ms/step", "CPU ms/step (min)",
+                     "CPU ns per bond-step", "bond-updates/CPU-s", "particle-steps/CPU-s", "contact rebuilds",
+                     "load before → after"],
+                    ([str(r["n"]), r["kind"], str(r["bonds"]), f"{r['bonds'] / r['n']:.2f}", str(r["steps"]),
+                      f"{1e3 * r['wall']:.3f}", f"{1e3 * r['cpu']:.3f} ({1e3 * min(r['cpus']):.3f})",
+                      f"{1e9 * r['cpu'] / r['bonds']:.1f}", f"{r['bonds'] / r['cpu'] / 1e6:.1f} M",
+                      f"{r['n'] / r['cpu'] / 1e6:.1f} M", str(r["rebuilds"]), f"{r['loads'][0]} → {r['loads'][-1]}"]
+                     for r in rows))
         rnd = [r for r in rows if r["kind"] == "random"]
         hx = [r for r in rows if r["kind"] == "hex"]
         main_rows = [r for r in rows if r["kind"] == "random" or (r["kind"] == "hex" and r["n"] > args.random_max)]
@@ -217,14 +216,12 @@ def main(argv=None):
         sizes = [n for n in STATIC_N if args.min_n <= n <= args.max_n]
         rows = static(sizes, args.random_max, args.static_repeats, not args.no_extra_hex)
         out["static"] = rows
-        print("\n### Static solve against N (calibration setup, fe-static steel platens, frictionless, 1 MPa)\n")
-        print("| N | packing | bonds | DOFs (3N + 2 platen nodes) | build wall s | solve_static wall s | "
-              "solve_static CPU s | U_dem (J/m) | reaction error | load before → after |")
-        print("|---|---|---|---|---|---|---|---|---|---|")
-        for r in rows:
-            print(f"| {r['n']} | {r['kind']} | {r['bonds']} | {r['dofs']} | {r['build_wall']:.2f} | "
-                  f"{r['solve_wall']:.2f} | {r['solve_cpu']:.2f} | {r['energy_dem']:.6f} | {r['reaction_error']:.1e} | "
-                  f"{r['load_before']} → {r['load_after']} |")
+        print_table("Static solve against N (calibration setup, fe-static steel platens, frictionless, 1 MPa)",
+                    ["N", "packing", "bonds", "DOFs (3N + 2 platen nodes)", "build wall s", "solve_static wall s",
+                     "solve_static CPU s", "U_dem (J/m)", "reaction error", "load before → after"],
+                    ([str(r["n"]), r["kind"], str(r["bonds"]), str(r["dofs"]), f"{r['build_wall']:.2f}",
+                      f"{r['solve_wall']:.2f}", f"{r['solve_cpu']:.2f}", f"{r['energy_dem']:.6f}",
+                      f"{r['reaction_error']:.1e}", f"{r['load_before']} → {r['load_after']}"] for r in rows))
         main_rows = [r for r in rows if not (r["kind"] == "hex" and r["n"] <= args.random_max)]
         rnd = [r for r in rows if r["kind"] == "random"]
         print()

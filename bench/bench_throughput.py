@@ -89,28 +89,14 @@ def _lean_bonds(n, q, v, f, bi, bj, L0, ratio_i, kn, ks, us, dt, check, f_t, f_c
         for b in range(bi.shape[0]):
             i = np.uint64(bi[b])
             j = np.uint64(bj[b])
-            dx = q[0, j] - q[0, i]
-            dy = q[1, j] - q[1, i]
-            d = np.sqrt(dx * dx + dy * dy)
-            inv = 1.0 / d
-            nx = dx * inv
-            ny = dy * inv
-            li = d * ratio_i[b]
-            lj = d - li
-            s = us[b] + ((v[0, j] - v[0, i]) * (-ny) + (v[1, j] - v[1, i]) * nx - li * v[2, i] - lj * v[2, j]) * dt
+            d, nx, ny, li, lj = kr.pair_frame(q, i, j, ratio_i[b])
+            s = us[b] + kr.shear_rate(v, i, j, nx, ny, li, lj) * dt
             fn = kn[b] * (d - L0[b])
             fs = ks[b] * s
             if check and (fn >= f_t[b] or abs(fs) >= f_c[b] - fn * tan_phi[b]):
                 broken += 1
             us[b] = s
-            fx = fn * nx - fs * ny
-            fy = fn * ny + fs * nx
-            f[0, i] += fx
-            f[1, i] += fy
-            f[0, j] -= fx
-            f[1, j] -= fy
-            f[2, i] += li * fs
-            f[2, j] += lj * fs
+            kr.apply_pair(f, i, j, fn, fs, nx, ny, li, lj)
     return broken
 
 

@@ -36,3 +36,12 @@ def clock():
 
 def since(t):
     return time.perf_counter() - t[0], time.process_time() - t[1]
+
+
+def print_table(title: str, head: list, cells) -> None:
+    """A markdown table under a heading: the header `head`, then one row per list of cells."""
+    print(f"\n### {title}\n")
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for row in cells:
+        print("| " + " | ".join(row) + " |")

@@ -60,7 +60,8 @@ from brittle.dem.layout import (  # noqa: F401
 
 
 @njit(inline="always", **FAST)
-def _frame(q, i, j, ratio_i):
+def pair_frame(q, i, j, ratio_i):
+    """Distance d, normal (nx, ny) from i to j, lever arms l_i = d ratio_i and l_j = d - l_i."""
     dx = q[0, j] - q[0, i]
     dy = q[1, j] - q[1, i]
     d = np.sqrt(dx * dx + dy * dy)
@@ -72,12 +73,15 @@ def _frame(q, i, j, ratio_i):
 
 
 @njit(inline="always", **FAST)
-def _shear_rate(v, i, j, nx, ny, li, lj):
+def shear_rate(v, i, j, nx, ny, li, lj):
+    """Tangential relative velocity (v_j - v_i).t - l_i w_i - l_j w_j."""
     return (v[0, j] - v[0, i]) * (-ny) + (v[1, j] - v[1, i]) * nx - li * v[2, i] - lj * v[2, j]
 
 
 @njit(inline="always", **FAST)
-def _apply(f, i, j, fn, fs, nx, ny, li, lj):
+def apply_pair(f, i, j, fn, fs, nx, ny, li, lj):
+    """Add the pair force Fn n + Fs t on i, its opposite on j, and the moments l_i Fs,
+    l_j Fs; returns |Fn| + |Fs|."""
     fx = fn * nx - fs * ny
     fy = fn * ny + fs * nx
     f[0, i] += fx
@@ -152,9 +156,9 @@ def bond_forces(P, B, model, mu, dt, step, measure, EV, ledger, diag):
     for b in range(bi.shape[0]):
         i = np.uint64(bi[b])  # unsigned: no negative-index wraparound in the gathers
         j = np.uint64(bj[b])
-        d, nx, ny, li, lj = _frame(q, i, j, ratio_i[b])
+        d, nx, ny, li, lj = pair_frame(q, i, j, ratio_i[b])
         dn = d - L0[b]
-        dus = _shear_rate(v, i, j, nx, ny, li, lj) * dt
+        dus = shear_rate(v, i, j, nx, ny, li, lj) * dt
         s = us[b] + dus
         if state[b] == 0:
             fs = ks[b] * s
@@ -176,7 +180,7 @@ def bond_forces(P, B, model, mu, dt, step, measure, EV, ledger, diag):
                 mode = 2
             if mode == 0:
                 us[b] = s
-                f_abs = _apply(f, i, j, fn, fs, nx, ny, li, lj)
+                f_abs = apply_pair(f, i, j, fn, fs, nx, ny, li, lj)
                 if measure:
                     u_bond += 0.5 * (fn * fn / kn[b] + fs * s)
                     fsum += f_abs
@@ -194,7 +198,7 @@ def bond_forces(P, B, model, mu, dt, step, measure, EV, ledger, diag):
             fn_b = fn
             fs_b = fs
             fn, fs, s, e_c, lost = _frictional(dn, s, 0.0, kn[b], ks[b], mu)
-            _apply(fr, i, j, fn_b - fn, fs_b - fs, nx, ny, li, lj)
+            apply_pair(fr, i, j, fn_b - fn, fs_b - fs, nx, ny, li, lj)
             ev_flt[k, EV_RELEASED] = e_stored - e_c - kink  # all the contact does not retain
             ev_flt[k, EV_FX] = (fn_b - fn) * nx - (fs_b - fs) * ny
             ev_flt[k, EV_FY] = (fn_b - fn) * ny + (fs_b - fs) * nx
@@ -207,7 +211,7 @@ def bond_forces(P, B, model, mu, dt, step, measure, EV, ledger, diag):
         us[b] = s
         u_cont += e_c
         if fn != 0.0:
-            fsum += _apply(f, i, j, fn, fs, nx, ny, li, lj)
+            fsum += apply_pair(f, i, j, fn, fs, nx, ny, li, lj)
     if measure:
         ledger[U_BOND] = u_bond
         ledger[U_CONTACT] = u_cont
@@ -227,14 +231,14 @@ def contact_forces(P, C, mu, dt, measure, ledger, diag):
     for c in range(ci.shape[0]):
         i = np.uint64(ci[c])
         j = np.uint64(cj[c])
-        d, nx, ny, li, lj = _frame(q, i, j, ratio_i[c])
-        fn, fs, s, e_c, lost = _frictional(d - L0[c], us[c], _shear_rate(v, i, j, nx, ny, li, lj) * dt,
+        d, nx, ny, li, lj = pair_frame(q, i, j, ratio_i[c])
+        fn, fs, s, e_c, lost = _frictional(d - L0[c], us[c], shear_rate(v, i, j, nx, ny, li, lj) * dt,
                                            kn[c], ks[c], mu)
         us[c] = s
         u += e_c
         ledger[D_FRIC] += lost
         if fn != 0.0:
-            fsum += _apply(f, i, j, fn, fs, nx, ny, li, lj)
+            fsum += apply_pair(f, i, j, fn, fs, nx, ny, li, lj)
     if measure:
         ledger[U_CONTACT] += u
         diag[SUM_PAIR_FORCE] += fsum
