@@ -12,7 +12,7 @@ from brittle import checks
 from brittle.atomic import write_json
 from brittle.cases.contract import command
 from brittle.lab.compression import STIFFNESS, STRAIN_RATE, analyse, run_ucs
-from brittle.lab.ensembles import MAX_REPLICAS, ensemble, over_packings_line
+from brittle.lab.ensembles import MAX_REPLICAS, ensemble, over_packings_line, rate_check
 from brittle.lab.specimens import UCS_PARTICLES
 
 
@@ -81,13 +81,7 @@ def run(args) -> dict:
         return res
     res = run_ucs(strain_rate=args.strain_rate, out=args.out, **kw)
     if args.check_rate:
-        half = run_ucs(strain_rate=0.5 * args.strain_rate, **kw)
-        res["rate_check"] = {"strain_rate": 0.5 * args.strain_rate, "peak_stress": half["peak_stress"],
-                             "strain_at_peak": half["strain_at_peak"],
-                             "peak_change": half["peak_stress"] / res["peak_stress"] - 1.0,
-                             **{k: half[k] for k in ("report_strain", "fracture_degree", "band_angle_deg",
-                                                     "angle_to_mohr_coulomb_deg")},
-                             "holds": half["holds"], "wall_time": half["wall_time"]}
+        res["rate_check"] = rate_check(res, strain_rate=args.strain_rate, **kw)
         write_json(Path(args.out) / "ucs.json", res)
     if not args.json:
         for k in ("particles", "peak_stress", "strain_at_peak", "youngs_modulus", "poisson_ratio", "report_strain",

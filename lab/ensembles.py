@@ -54,6 +54,25 @@ def _mean_se(x) -> tuple[float, float | None]:
     return float(x.mean()), (float(x.std(ddof=1) / math.sqrt(x.size)) if x.size > 1 else None)
 
 
+def peak_change(peaks, half_rate_peaks) -> tuple[float, float | None]:
+    """The quasi-static check of a packing: the change of its (replica-mean) peak at half
+    the rate, m_half / m - 1, and its standard error from both rates' scatter (None for
+    one run each)."""
+    (ma, sa), (mb, sb) = _mean_se(peaks), _mean_se(half_rate_peaks)
+    return mb / ma - 1.0, (mb / ma * math.hypot(sa / ma, sb / mb) if sa is not None else None)
+
+
+def rate_check(res: dict, **kw) -> dict:
+    """The quasi-static check of one run_ucs result `res` (its options kw, strain_rate
+    among them): the same run at half the rate and the change of the peak."""
+    rate = 0.5 * kw.pop("strain_rate")
+    half = run_ucs(strain_rate=rate, **kw)
+    return {"strain_rate": rate, "peak_stress": half["peak_stress"], "strain_at_peak": half["strain_at_peak"],
+            "peak_change": peak_change([res["peak_stress"]], [half["peak_stress"]])[0],
+            **{k: half[k] for k in ("report_strain", "fracture_degree", "band_angle_deg", "angle_to_mohr_coulomb_deg")},
+            "holds": half["holds"], "wall_time": half["wall_time"]}
+
+
 def over_packings(rows_by_seed, key: str, theta: float) -> dict:
     """An angle at P1 (rows[key], to x) as a property of the model rather than of one run:
     per packing the mean over its replicas of the angle to the horizontal (None where no
@@ -157,11 +176,8 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
     if check_rate:
         half = np.array([r["peak_stress"] for r in runs[n:]])
         half_by_seed = half.reshape(len(seeds), replicas)
-        change, se = [], []
-        for a, b in zip(by_seed, half_by_seed):
-            (ma, sa), (mb, sb) = _mean_se(a), _mean_se(b)
-            change.append(mb / ma - 1.0)
-            se.append(mb / ma * math.hypot(sa / ma, sb / mb) if sa is not None else None)
+        change, se = zip(*(peak_change(a, b) for a, b in zip(by_seed, half_by_seed)))
+        change, se = list(change), list(se)
         res["rate_check"] = {"strain_rate": 0.5 * strain_rate, "peak_stress": half.tolist(),
                              "peak_change": change, "peak_change_se": se,
                              "within_2_percent": int(np.sum(np.abs(change) < 0.02)),
