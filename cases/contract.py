@@ -30,8 +30,9 @@ def _options(out: str, sweep: bool) -> argparse.ArgumentParser:
 
 def command(sub, name: str, func, *, help: str, description: str | None = None, sweep: bool = False,
             out: str | None = None) -> argparse.ArgumentParser:
-    """Register subcommand `name` (calling func(args)) with the shared options."""
+    """Register subcommand `name` (calling func(args)) with the shared options; `out`: the
+    default output folder (results/<name>; "" where the command picks its own)."""
     p = sub.add_parser(name, help=help, description=description or help,
-                       parents=[_options(out or f"results/{name}", sweep)])
+                       parents=[_options(f"results/{name}" if out is None else out, sweep)])
     p.set_defaults(func=func)
     return p
