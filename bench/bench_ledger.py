@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+sys.path[:0] = [str(Path(__file__).resolve().parents[1] / "tests" / d) for d in ("coupling", "dem")]
 
 import test_dem_two_particle as two  # noqa: E402
 import test_extremes as ext  # noqa: E402

@@ -45,11 +45,11 @@ import numba  # noqa: E402
 import numpy as np  # noqa: E402
 from machine import clock, load, print_table, revision, since, uptime  # noqa: E402
 
-from brittle.cases.bench import loaded_scene  # noqa: E402
 from brittle.coupling.platens import PlatenSpec  # noqa: E402
 from brittle.coupling.scene import Pressure, calibration_scene  # noqa: E402
 from brittle.dem.packing import Packing, hex_lattice, radius_for_area_fraction, random_packing  # noqa: E402
 from brittle.lab.specimens import UCS_HEIGHT, UCS_PARTICLES, UCS_WIDTH, ucs_pack  # noqa: E402
+from brittle.lab.throughput import loaded_scene  # noqa: E402
 
 DYNAMIC_N = (3000, 6000, 13097, 25000, 50000, 100000, 200000)
 STATIC_N = (3000, 6000, 13097, 25000, 50000, 100000, 200000)

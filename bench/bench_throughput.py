@@ -39,10 +39,10 @@ import numpy as np  # noqa: E402
 from machine import load, revision, uptime  # noqa: E402
 from numba import njit  # noqa: E402
 
-from brittle.cases.bench import loaded_scene  # noqa: E402
 from brittle.dem import kernels as kr  # noqa: E402
 from brittle.dem.layout import Controls  # noqa: E402
 from brittle.lab.specimens import UCS_PARTICLES, ucs_pack  # noqa: E402
+from brittle.lab.throughput import loaded_scene  # noqa: E402
 
 
 # ----- compiled loops around single kernels (no Python dispatch inside the timing) -----

@@ -1,0 +1,44 @@
+"""The throughput scene: stepping speed on the uniaxial-case pack.
+
+The pack: N discs, radii uniform in [0.228, 0.422] mm, in a box of aspect 1:2 scaled
+so that N = 13 097 gives the paper's 5 x 10 cm; bonds at the packing's default gap;
+bottom rows fixed, top rows pushed down at 1 m/s (the scene the peer benchmarks run).
+Timed: the stepping loop only (after a warm-up).
+"""
+from __future__ import annotations
+
+import time
+
+from brittle import checks
+from brittle.dem.bonds import baseline_stiffness, install_bonds
+from brittle.dem.material import Material
+from brittle.dem.simulation import Simulation
+from brittle.lab.specimens import UCS_PARTICLES, UCS_RMAX, ucs_pack
+
+
+def loaded_scene(pack, material=Material(E=30e9, nu=0.22), contacts=True):
+    """Bonded pack with the bottom rows fixed and the top rows moving down at 1 m/s."""
+    b = install_bonds(pack.x, pack.y, pack.r, pack.default_gap, material.thickness)
+    baseline_stiffness(b, material)
+    sim = Simulation(pack.x, pack.y, pack.r, b, material, contacts=contacts, safety=0.8)
+    band = 2.0 * UCS_RMAX
+    sim.fix(pack.y < pack.y.min() + band)
+    sim.fix(pack.y > pack.y.max() - band, dofs=("y",), velocity=-1.0)
+    return sim
+
+
+def throughput(particles: int = UCS_PARTICLES, steps: int = 2000, seed: int = 1) -> dict:
+    """Time `steps` explicit steps; bond updates per second = bonds * steps / seconds."""
+    checks.positive_int("particles", particles, minimum=2)
+    checks.positive_int("steps", steps)
+    pack = ucs_pack(particles, seed)
+    sim = loaded_scene(pack)
+    sim.run(10)  # compile / load the cached kernels
+    t0 = time.perf_counter()
+    sim.run(steps)
+    sec = time.perf_counter() - t0
+    return {"particles": pack.n, "bonds": int(sim.bonds.n), "steps": steps, "seconds_per_step": sec / steps,
+            "bond_updates_per_second": sim.bonds.n * steps / sec,
+            "particle_steps_per_second": pack.n * steps / sec,
+            "contacts": int(sim.contact_arrays["i"].size), "dt": sim.dt,
+            "coordination": sim.bonds.coordination(pack.n)}
