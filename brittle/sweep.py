@@ -12,21 +12,38 @@ A task that raises comes back as a `Failed` record (its item, the exception's ty
 message) where the caller keeps going past failures (on_error="keep"), or is raised
 here (on_error="raise", the default): an InputError stays an InputError (bad input,
 exit status 2 on the command line), anything else becomes a SweepError naming the item.
+
+With `store` (a folder), every finished run's result is written there as it arrives
+(atomically, under a digest of the task's function and item), and a task whose result
+is already there is not run again: a sweep cut short (Ctrl-C, a lost scheduler, a
+killed machine) resumes where it stopped when the same command is repeated. Results do
+not depend on where or in which order the tasks ran: each task carries its inputs
+(seeds included) and is returned in the items' order.
 """
 from __future__ import annotations
 
 import contextlib
+import functools
+import hashlib
+import importlib.util
+import logging
 import multiprocessing
 import os
+import pickle
 import sys
-from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor, as_completed
+from concurrent.futures import CancelledError, ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
+from pathlib import Path
 
 from tqdm import tqdm
 
 from brittle import checks
+from brittle.atomic import atomic_path
 
 SINGLE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+CONNECT_TIMEOUT = "10s"  # to reach a dask scheduler
+PACKAGES = ("brittle", "brittle.dem", "brittle.fem", "brittle.coupling", "brittle.calibration", "brittle.lab",
+            "brittle.cases")
 ON_ERROR = ("raise", "keep")
 
 
@@ -91,28 +108,109 @@ def executor(workers: int = 1, scheduler: str | None = None):
     except ImportError:  # pragma: no cover - the dist extra is installed in CI
         raise checks.InputError(f"scheduler={scheduler!r} needs dask.distributed: "
                                 "pip install 'brittle[dist]'") from None
-    client = Client(scheduler)
+    # a lost scheduler is reported once, by SweepError, not by the tracebacks dask logs
+    logs = [logging.getLogger(n) for n in list(logging.root.manager.loggerDict) if n.startswith("distributed")]
+    levels = [log.level for log in logs]
+    for log in logs:
+        log.setLevel(logging.CRITICAL)
     try:
-        yield client.get_executor(pure=False)
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+        except (OSError, ValueError, TypeError) as exc:  # unreachable, or not an address
+            raise SweepError(f"scheduler={scheduler!r}: cannot reach a dask scheduler there ({exc})") from None
+        try:
+            yield SchedulerExecutor(client, scheduler)
+        finally:
+            client.close()
     finally:
-        client.close()
+        for log, level in zip(logs, levels):
+            log.setLevel(level)
 
 
-def run_tasks(ex, fn, items, *, weights=None, desc="runs", on_error="raise") -> list:
+class SchedulerExecutor:
+    """A dask Client's executor that knows its scheduler's address, so that a lost
+    scheduler is reported by name."""
+
+    def __init__(self, client, address: str):
+        self._executor = client.get_executor(pure=False)
+        self.address = address
+
+    def submit(self, fn, *args):
+        try:
+            return self._executor.submit(fn, *args)
+        except Exception as exc:  # the client lost its scheduler
+            raise SweepError(f"scheduler {self.address}: {type(exc).__name__}: {exc}") from None
+
+
+@functools.cache
+def code_digest() -> str:
+    """A digest of brittle's source files: a stored result is reused only by the same code."""
+    h = hashlib.sha256()
+    for name in PACKAGES:
+        folder = Path(importlib.util.find_spec(name).submodule_search_locations[0])
+        for path in sorted(folder.glob("*.py")):
+            h.update(f"{name}/{path.name}".encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def _digest(fn, item) -> str:
+    """The name under which a task's result is stored: a digest of the code, the task's
+    function and its item."""
+    return hashlib.sha256(code_digest().encode() + pickle.dumps((fn, item), protocol=4)).hexdigest()[:32]
+
+
+def _stored(store, key):
+    path = store / f"{key}.pkl"
+    if not path.exists():
+        return None
+    with open(path, "rb") as f:
+        return (pickle.load(f),)
+
+
+def _store(store, key, result) -> None:
+    with atomic_path(store / f"{key}.pkl") as tmp:
+        with open(tmp, "wb") as f:
+            pickle.dump(result, f, protocol=4)
+
+
+def run_tasks(ex, fn, items, *, weights=None, desc="runs", on_error="raise", store=None) -> list:
     """fn(item) for every item on executor `ex`, heaviest first (by `weights`), results in
-    the items' order; failures as the module docstring says. Progress: tqdm on stderr."""
+    the items' order; failures and `store` as the module docstring says. Progress: tqdm
+    on stderr."""
     checks.choice("on_error", on_error, ON_ERROR)
     items = list(items)
     if not items:
         raise checks.InputError(f"{desc}: nothing to run (empty sweep)")
-    order = sorted(range(len(items)), key=lambda k: -(weights[k] if weights is not None else 0))
-    futures = {ex.submit(fn, items[k]): k for k in order}
     out = [None] * len(items)
-    with tqdm(total=len(items), desc=desc, file=sys.stderr, leave=False) as bar:
+    keys = [None] * len(items)
+    if store is not None:
+        store = Path(store)
+        store.mkdir(parents=True, exist_ok=True)
+        keys = [_digest(fn, item) for item in items]
+        for k, key in enumerate(keys):
+            hit = _stored(store, key)
+            if hit is not None:
+                out[k] = hit[0]
+    todo = [k for k in range(len(items)) if keys[k] is None or out[k] is None]
+    order = sorted(todo, key=lambda k: -(weights[k] if weights is not None else 0))
+    futures = {ex.submit(fn, items[k]): k for k in order}
+    with tqdm(total=len(items), initial=len(items) - len(todo), desc=desc, file=sys.stderr, leave=False) as bar:
         for fut in as_completed(futures):
             k = futures[fut]
-            exc = fut.exception()
-            out[k] = fut.result() if exc is None else Failed(items[k], type(exc).__name__, str(exc))
+            exc = CancelledError() if fut.cancelled() else fut.exception()
+            if exc is None:
+                out[k] = fut.result()
+                if store is not None:
+                    _store(store, keys[k], out[k])
+            elif isinstance(ex, SchedulerExecutor) and _lost(exc):
+                done = sum(r is not None for r in out)
+                kept = (f"; {done} of {len(items)} runs finished, kept in {store}: the same command resumes from "
+                        "them" if store else "")
+                why = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+                raise SweepError(f"{desc}: scheduler {ex.address} is gone ({why}){kept}")
+            else:
+                out[k] = Failed(items[k], type(exc).__name__, str(exc))
             bar.update(1)
     if on_error == "raise":
         for r in out:
@@ -123,8 +221,13 @@ def run_tasks(ex, fn, items, *, weights=None, desc="runs", on_error="raise") -> 
     return out
 
 
+def _lost(exc) -> bool:
+    """Did a task fail because the cluster went away (not because its run raised)?"""
+    return isinstance(exc, CancelledError) or type(exc).__name__ in ("CommClosedError", "FutureCancelledError")
+
+
 def sweep(fn, items, workers: int = 1, *, scheduler: str | None = None, weights=None, desc: str = "runs",
-          on_error: str = "raise") -> list:
+          on_error: str = "raise", store=None) -> list:
     """run_tasks on a fresh executor(workers, scheduler): [fn(x) for x in items]."""
     with executor(workers, scheduler) as ex:
-        return run_tasks(ex, fn, items, weights=weights, desc=desc, on_error=on_error)
+        return run_tasks(ex, fn, items, weights=weights, desc=desc, on_error=on_error, store=store)

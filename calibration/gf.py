@@ -255,10 +255,11 @@ def fit_root(gf, f, degree: int = 1) -> GfFit:
 
 
 def back_analysis(runner, trials, w_e: float, *, degree: int = 1, workers: int = 1, scheduler: str | None = None,
-                  verify: bool = False) -> dict:
+                  verify: bool = False, store=None) -> dict:
     """Steps 3-9: W_c = runner(gf) for every trial G_f (a float, or a dict with 'work'),
     f = W_c - W_e, the fit and its root (trials through brittle.sweep: `workers` processes
-    or a dask `scheduler`; runner picklable unless workers == 1). With verify, the root is run once more and
+    or a dask `scheduler`; runner picklable unless workers == 1; finished trials kept in
+    `store`, brittle.sweep). With verify, the root is run once more and
     'residual_work' = W_c(root) - W_e. Returns fit (GfFit), trials (one dict each, sorted
     by G_f, with gf, work, f) and residual_work (None without verify)."""
     gfs = sorted(checks.positive("trial G_f", g) for g in trials)
@@ -272,7 +273,7 @@ def back_analysis(runner, trials, w_e: float, *, degree: int = 1, workers: int =
         return out
 
     rows = [row(g, r) for g, r in zip(gfs, sweep(runner, gfs, workers, scheduler=scheduler, weights=gfs,
-                                                                    desc="G_f trials"))]
+                                                                    desc="G_f trials", store=store))]
     fit = fit_root([r["gf"] for r in rows], [r["f"] for r in rows], degree)
     check = row(fit.gf, runner(fit.gf)) if verify else None
     return {"fit": fit, "trials": rows, "w_e": w_e, "verification": check,

@@ -153,8 +153,9 @@ def _alpha_extended(law, record) -> float:
                                       record["U_interface_estimate"], record["U_fem"]))
 
 
-def run_study(specs: list[PackingSpec], ex, cache: ReferenceCache, options: Options = Options()) -> dict:
-    """The whole study on executor `ex`; FE references through `cache` (see module doc)."""
+def run_study(specs: list[PackingSpec], ex, cache: ReferenceCache, options: Options = Options(), store=None) -> dict:
+    """The whole study on executor `ex`; FE references through `cache` (see module doc);
+    finished tasks kept in `store` (brittle.sweep.run_tasks)."""
     t0 = time.perf_counter()
     specs = list(specs)
     fit_specs = [s for s in specs if s.condition != HELDOUT]
@@ -170,7 +171,8 @@ def run_study(specs: list[PackingSpec], ex, cache: ReferenceCache, options: Opti
 
     jobs = [("reference", k) for k in missing] + [("packing", (s, options)) for s in specs]
     weights = [FE_WEIGHT] * len(missing) + [s.n for s in specs]
-    results = run_tasks(ex, dispatch, jobs, weights=weights, desc="packings and FE references", on_error="keep")
+    results = run_tasks(ex, dispatch, jobs, weights=weights, desc="packings and FE references", on_error="keep",
+                        store=store)
     for k, res in zip(missing, results):
         if isinstance(res, Failed):
             raise SweepError(f"FE reference {k} failed: {res}")
@@ -219,7 +221,8 @@ def run_study(specs: list[PackingSpec], ex, cache: ReferenceCache, options: Opti
     jobs += [("relax", (packings[k], options)) for k in small]
     weights += [runs[k]["n"] for k in small]
     results = [{"error": str(res)} if isinstance(res, Failed) else res
-               for res in run_tasks(ex, dispatch, jobs, weights=weights, desc="corrected checks", on_error="keep")]
+               for res in run_tasks(ex, dispatch, jobs, weights=weights, desc="corrected checks", on_error="keep",
+                                         store=store)]
     two = results[len(runs):len(jobs) - len(small)]
     relax = [dict(res, key=runs[k]["key"]) for k, res in zip(small, results[len(jobs) - len(small):])]
     for r, res in zip(runs, results):

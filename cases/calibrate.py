@@ -181,7 +181,7 @@ def run(args) -> dict:
     out = Path(args.out)
     specs = sweep_specs(conditions, heldout=args.heldout)
     with executor(args.workers, args.scheduler) as ex:
-        study = run_study(specs, ex, ReferenceCache(out / "fe_cache"), options)
+        study = run_study(specs, ex, ReferenceCache(out / "fe_cache"), options, store=out / "runs")
     write_text(out / "runs.csv", _csv(study["runs"]))
     write_json(out / "study.json", plain({k: v for k, v in study.items() if k != "runs"} | {"conditions": conditions}))
     _figures(study, out)

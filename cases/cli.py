@@ -4,6 +4,11 @@ Each case module exposes `add_parser(subparsers)` that registers its subcommand 
 also `ucs-report`) through cases.contract.command, which sets `func`, a callable taking
 the parsed arguments and returning a dict; with --json that dict is printed as the
 last line of stdout.
+
+Exit status: 0 done; 2 bad input (one line naming the parameter, its value and what is
+allowed); 3 a sweep could not finish (a run failed, or its dask scheduler is unreachable
+or gone: the runs already finished are kept under the output folder, and the same
+command resumes from them).
 """
 from __future__ import annotations
 
@@ -14,6 +19,7 @@ import sys
 import time
 
 from brittle.checks import InputError
+from brittle.sweep import SweepError
 
 # subcommand name -> module under cases/ that implements it
 SUBCOMMANDS = {
@@ -46,6 +52,9 @@ def main(argv=None) -> int:
     except InputError as exc:
         print(f"brittle {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except SweepError as exc:  # a run of a sweep failed, or its scheduler is unreachable or gone
+        print(f"brittle {args.command}: error: {exc}", file=sys.stderr)
+        return 3
     result.setdefault("wall_time", time.perf_counter() - t0)
     if getattr(args, "json", False):
         print(json.dumps(result, sort_keys=True))

@@ -133,7 +133,7 @@ def run(args) -> dict:
         curve = synthetic_experiment(partial(scene, seed=args.experiment_seed, **common), synthetic, velocity)
     res = back_analyse(curve, partial(scene, seed=args.seed, **common), velocity, trials,
                        degree=1 if args.fit == "linear" else 2, workers=args.workers, scheduler=args.scheduler,
-                       n_trials=args.n_trials)
+                       n_trials=args.n_trials, store=Path(args.out) / "runs")
     fit = res["fit"]
     out = Path(args.out)
     keys = ("gf", "work", "f", "peak_force", "curve_work", "residual_fraction")

@@ -38,7 +38,8 @@ def run(args) -> dict:
                         double=not args.single_notch)
     res = study([r * 1e-3 for r in args.radii], args.models, checks.positive("velocity", args.velocity),
                 specimen=specimen, material=material, seed=args.seed, local_damping=args.damping,
-                rate_check=not args.no_rate_check, workers=args.workers, scheduler=args.scheduler)
+                rate_check=not args.no_rate_check, workers=args.workers, scheduler=args.scheduler,
+                store=Path(args.out) / "runs")
     files = write_outputs(Path(args.out), res, args.gf)
     print(report(res), file=sys.stderr if args.json else sys.stdout)
     summary = {"rows": [{k: v for k, v in r.items() if k != "curve"} for r in res["rows"]],

@@ -20,6 +20,7 @@ from brittle.atomic import write_json, write_text
 from brittle.cases.cli import SUBCOMMANDS
 from brittle.cases.contract import command
 from brittle.lab.paper import PAPER
+from brittle.sweep import SweepError, executor
 
 # the knobs that cost time, per fidelity: options of each part's command (their
 # command-line names with '_' for '-'); everything else keeps the command's default
@@ -47,14 +48,16 @@ PARTS = ("reference", "calibrate", "ucs", "gf")
 
 
 def add_parser(sub):
-    p = command(sub, "study", run, help="the paper end to end in one report", description=__doc__.splitlines()[0])
+    p = command(sub, "study", run, sweep=True, help="the paper end to end in one report",
+                description=__doc__.splitlines()[0])
     p.add_argument("--fidelity", choices=tuple(FIDELITY), default="balanced", help="default %(default)s")
     p.add_argument("--parts", default=",".join(PARTS), help="comma-separated subset of " + ",".join(PARTS))
 
 
-def part_options(part: str, options: dict, out: Path) -> argparse.Namespace:
-    """The options of a part's command: its defaults, with `options` (FIDELITY) and its
-    output folder out/part set; an option the command does not have is refused."""
+def part_options(part: str, options: dict, out: Path, **sweep) -> argparse.Namespace:
+    """The options of a part's command: its defaults, with `options` (FIDELITY), its
+    output folder out/part and, where the part runs sweeps, `sweep` (workers, scheduler)
+    set; an option the command does not have is refused."""
     parser = argparse.ArgumentParser()
     importlib.import_module(SUBCOMMANDS[part]).add_parser(parser.add_subparsers(dest="command"))
     ns = parser.parse_args([part])
@@ -63,12 +66,15 @@ def part_options(part: str, options: dict, out: Path) -> argparse.Namespace:
             raise checks.InputError(f"study part {part!r} has no option {key!r}")
         setattr(ns, key, value)
     ns.out = str(out / part)
+    for key, value in sweep.items():
+        if hasattr(ns, key):
+            setattr(ns, key, value)
     return ns
 
 
-def run_part(part: str, options: dict, out: Path) -> dict:
+def run_part(part: str, options: dict, out: Path, **sweep) -> dict:
     """The part's command procedure (its func) on part_options."""
-    ns = part_options(part, options, out)
+    ns = part_options(part, options, out, **sweep)
     t0 = time.perf_counter()
     res = ns.func(ns)
     res.setdefault("wall_time", time.perf_counter() - t0)
@@ -154,11 +160,15 @@ def run(args) -> dict:
     if not parts:
         raise checks.InputError(f"parts={args.parts!r}: name at least one of {', '.join(PARTS)}")
     out = Path(args.out)
+    if args.scheduler is not None:
+        with executor(scheduler=args.scheduler):  # reachable? (else one error now, not one per part)
+            pass
     results = {}
     for part in parts:
         print(f"[study] {part} ({args.fidelity}) ...", file=sys.stderr, flush=True)
         try:
-            results[part] = run_part(part, FIDELITY[args.fidelity][part], out)
+            results[part] = run_part(part, FIDELITY[args.fidelity][part], out, workers=args.workers,
+                                     scheduler=args.scheduler)
         except Exception as exc:  # a failed part is reported, the others still run (Ctrl-C is not caught)
             results[part] = {"error": f"{type(exc).__name__}: {exc}"}
         write_json(out / "study.json", {"fidelity": args.fidelity, "paper": PAPER, "parts": results})
@@ -168,5 +178,5 @@ def run(args) -> dict:
                "parts": {k: ("failed" if "error" in v else "ok") for k, v in results.items()}}
     print(f"[study] wrote {out / 'report.md'} in {wall:.0f} s", file=sys.stderr)
     if any("error" in v for v in results.values()):
-        raise RuntimeError(f"study: parts failed, see {out / 'report.md'}: {summary['parts']}")
+        raise SweepError(f"study: parts failed, see {out / 'report.md'}: {summary['parts']}")
     return summary

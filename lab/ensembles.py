@@ -153,7 +153,7 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
                   out=(Path(out) / f"seed_{s}") if out and r == strain_rate and k == 0 else None)
              for r in rates for s in seeds for k in range(replicas)]
     runs = sweep(_ucs_case, cases, workers, scheduler=scheduler, weights=[1.0 / c["strain_rate"] for c in cases],
-                 desc="ucs runs")
+                 desc="ucs runs", store=Path(out) / "runs" if out else None)
     n = len(seeds) * replicas
     rows = runs[:n]
     peaks = np.array([r["peak_stress"] for r in rows])

@@ -74,7 +74,7 @@ def envelope(seeds, confinements, *, workers=1, scheduler=None, out=None, strain
                   out=(Path(out) / f"seed_{s}_p{c / 1e6:g}") if out else None) for s in seeds for c in conf]
     # heavier first: a confined run goes further before it softens
     rows = sweep(_case, cases, workers, scheduler=scheduler, weights=[1.0 + x["confinement"] / 1e6 for x in cases],
-                   desc="biaxial runs")
+                   desc="biaxial runs", store=Path(out) / "runs" if out else None)
     for r in rows:
         r["band_to_horizontal_deg"] = to_horizontal(r["band_angle_deg"])
     if out:  # the runs first: a fit that is refused loses none of them

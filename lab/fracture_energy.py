@@ -43,7 +43,7 @@ def synthetic_experiment(factory, gf: float, velocity: float, samples_per_wf: fl
 
 
 def back_analyse(curve: Curve, factory, velocity: float, trials=None, *, degree=1, workers=1, scheduler=None,
-                 n_trials=5):
+                 n_trials=5, store=None):
     """Steps 3-9 for a curve and a factory; trials default to n_trials over 0.5 ... 2 x a
     scouted G0."""
     loading = Loading(velocity, float(curve.displacement[-1]), samples=1000)
@@ -60,6 +60,7 @@ def back_analyse(curve: Curve, factory, velocity: float, trials=None, *, degree=
             raise checks.InputError(f"experiment: the scouting run at G_f = {G_REF:g} did no work over the "
                                     f"curve's range {d_range}; give --trials or --gf-range")
         trials = geometric_trials(G_REF * w_e / scout["work"], n=n_trials)
-    res = back_analysis(runner, trials, w_e, degree=degree, workers=workers, scheduler=scheduler, verify=True)
+    res = back_analysis(runner, trials, w_e, degree=degree, workers=workers, scheduler=scheduler, verify=True,
+                        store=store)
     res["scout"] = scout
     return res

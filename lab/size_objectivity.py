@@ -167,7 +167,7 @@ def _measure_case(case: dict) -> dict:
 
 def study(radii=RADII, models=tuple(MODELS), velocity: float = VELOCITY, *, specimen: Specimen = Specimen(),
           material: Material = MATERIAL, seed: int = 1, local_damping: float | None = None,
-          rate_check: bool = True, workers: int = 1, scheduler: str | None = None) -> dict:
+          rate_check: bool = True, workers: int = 1, scheduler: str | None = None, store=None) -> dict:
     """Every (model, radius) at `velocity`, and with rate_check every model on the coarsest
     radius at velocity/2. Returns rows and rate_check rows (the coarsest at v and v/2)."""
     radii = sorted((checks.positive("radius", r) for r in radii), reverse=True)
@@ -179,7 +179,7 @@ def study(radii=RADII, models=tuple(MODELS), velocity: float = VELOCITY, *, spec
     runs = cases + slow
     rows = sweep(_measure_case, runs, workers, scheduler=scheduler,
                  weights=[1.0 / (c["radius"] ** 3 * c["velocity"]) for c in runs],
-                   desc="size objectivity")
+                   desc="size objectivity", store=store)
     main, halved = rows[:len(cases)], rows[len(cases):]
     pairs = [(next(r for r in main if r["model"] == s["model"] and r["radius"] == s["radius"]), s) for s in halved]
     return {"rows": main, "rate_check": [rate_row(a, b) for a, b in pairs]}
