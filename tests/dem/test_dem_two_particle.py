@@ -5,23 +5,25 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from brittle.dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE, baseline_stiffness, install_bonds
+from brittle.dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE, install_bonds
 from brittle.dem.material import Material
 from brittle.dem.simulation import Simulation
 
 R = 1e-3
 
 
-def pair(material=Material(E=30e9, nu=0.25), radii=(R, R), gap=0.0, **kw):
-    r = np.array(radii, dtype=float)
-    x = np.array([0.0, r.sum() + gap])
-    b = install_bonds(x, np.zeros(2), r, gap=gap + 1e-9)
-    baseline_stiffness(b, material)
-    b.set_strength(material)
-    return Simulation(x, np.zeros(2), r, b, material, **kw), b
+@pytest.fixture
+def pair(bonded_sim):
+    """Factory pair(material, radii, gap, **kw) -> (Simulation, Bonds): two discs on the x
+    axis, `gap` apart, bonded."""
+    def make(material=Material(E=30e9, nu=0.25), radii=(R, R), gap=0.0, **kw):
+        r = np.array(radii, dtype=float)
+        x = np.array([0.0, r.sum() + gap])
+        return bonded_sim(x, np.zeros(2), r, material, gap + 1e-9, **kw)
+    return make
 
 
-def test_stiffness_rule_and_static_normal_shear():
+def test_stiffness_rule_and_static_normal_shear(pair):
     sim, b = pair(radii=(R, 2 * R))
     mat = sim.material
     A, L = 2 * R, 3 * R
@@ -44,7 +46,7 @@ def test_stiffness_rule_and_static_normal_shear():
     assert reac[2, 0] == pytest.approx(-l_i * 2 * F, rel=1e-10)
 
 
-def test_explicit_relaxation_matches_force_extension():
+def test_explicit_relaxation_matches_force_extension(pair):
     sim, b = pair()
     sim.fix(0)
     sim.fix(1, dofs=("theta",))
@@ -63,7 +65,7 @@ def zero_crossing_period(t, s):
 
 
 @pytest.mark.parametrize("radii", [(R, R), (R, 0.5 * R)])
-def test_axial_oscillation_period(radii):
+def test_axial_oscillation_period(radii, pair):
     sim, b = pair(radii=radii, contacts=False, safety=0.05)
     m = sim.m[0]
     m_red = m[0] * m[1] / (m[0] + m[1])
@@ -82,8 +84,9 @@ def test_axial_oscillation_period(radii):
     assert e["bond_energy"] + e["kinetic_energy"] == pytest.approx(0.5 * m[1] * 1e-6 * (1 + m[1] / m[0]), rel=1e-3)
 
 
-def pulled_pair(v=1e-3):
-    """Two bonded discs, one held, the other pulled along the bond at v (tension only)."""
+def pulled_pair(pair, v=1e-3):
+    """Two bonded discs (the pair factory), one held, the other pulled along the bond at v
+    (tension only)."""
     mat = Material(E=30e9, nu=0.25, tensile_strength=3e6, cohesion=1e9)
     sim, b = pair(material=mat, contacts=False)
     sim.fix(0)
@@ -92,9 +95,9 @@ def pulled_pair(v=1e-3):
     return sim, b, mat
 
 
-def test_tensile_break_at_strength():
+def test_tensile_break_at_strength(pair):
     v = 1e-3
-    sim, b, mat = pulled_pair(v)
+    sim, b, mat = pulled_pair(pair, v)
     F_t = mat.tensile_strength * b.area[0]
     steps = int(1.2 * F_t / b.kn[0] / (v * sim.dt))
     sim.run(steps)
@@ -111,11 +114,11 @@ def test_tensile_break_at_strength():
     assert abs(e["residual"]) < 1e-8 * e["boundary_work"]
 
 
-def test_break_time_is_the_clock_at_its_step_when_dt_changed():
+def test_break_time_is_the_clock_at_its_step_when_dt_changed(pair):
     """A break's time is the clock at the start of its step, also after the time step
     changed (dynamic relaxation shrinks it meanwhile): not step x the current dt."""
     v = 1e-3
-    sim, b, mat = pulled_pair(v)
+    sim, b, mat = pulled_pair(pair, v)
     dt0 = sim.dt
     to_break = mat.tensile_strength * b.area[0] / b.kn[0] / v  # time until the strength is reached
     sim.run(int(0.5 * to_break / dt0))
@@ -129,7 +132,7 @@ def test_break_time_is_the_clock_at_its_step_when_dt_changed():
 
 
 @pytest.mark.parametrize("sigma_n", [0.0, 2e6, 5e6])
-def test_shear_break_at_mohr_coulomb_then_sliding(sigma_n):
+def test_shear_break_at_mohr_coulomb_then_sliding(sigma_n, pair):
     mat = Material(E=30e9, nu=0.25, tensile_strength=1e9, cohesion=3e6, friction_angle=30.0)
     sim, b = pair(material=mat, contacts=False, safety=0.3)
     A = b.area[0]
@@ -157,7 +160,7 @@ def test_shear_break_at_mohr_coulomb_then_sliding(sigma_n):
         assert sim.energy()["friction_dissipation"] > 0
 
 
-def test_timestep_refused_above_limit():
+def test_timestep_refused_above_limit(pair):
     sim, _ = pair()
     with pytest.raises(InputError, match="dt_crit"):
         sim.dt = 1.0001 * sim.dt_crit

@@ -1,5 +1,5 @@
 """A run is the same bit for bit in the process that compiles the kernels and in every
-later one that loads them from Numba's cache (issue 3: "cached so that a second process
+later one that loads them from Numba's cache ("cached so that a second process
 does not compile again"). A cached caller once rounded an inlined update differently
 from a freshly compiled one, and the chaotic post-peak state then took another path."""
 import json
@@ -8,7 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = """
 import hashlib, json
 from brittle.lab.compression import run_ucs

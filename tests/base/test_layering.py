@@ -4,11 +4,12 @@ to another package)."""
 from __future__ import annotations
 
 import ast
+import sys
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BASE = "brittle"
 # package -> the brittle packages it may import (besides itself and the base)
 ALLOWED = {
@@ -64,7 +65,8 @@ def private_names(pkg: str) -> set[str]:
 PRIVATE = {pkg: private_names(pkg) for pkg in ALLOWED}
 
 
-@pytest.mark.parametrize("pkg,path", list(modules()), ids=lambda v: str(v.relative_to(ROOT)) if isinstance(v, Path) else v)
+@pytest.mark.parametrize("pkg,path", list(modules()),
+                         ids=lambda v: str(v.relative_to(ROOT)) if isinstance(v, Path) else v)
 def test_imports_follow_the_layers(pkg, path):
     bad = []
     for node in ast.walk(ast.parse(path.read_text())):
@@ -85,7 +87,8 @@ def test_imports_follow_the_layers(pkg, path):
     assert not bad, f"{path.relative_to(ROOT)}: " + "; ".join(bad)
 
 
-@pytest.mark.parametrize("pkg,path", list(modules()), ids=lambda v: str(v.relative_to(ROOT)) if isinstance(v, Path) else v)
+@pytest.mark.parametrize("pkg,path", list(modules()),
+                         ids=lambda v: str(v.relative_to(ROOT)) if isinstance(v, Path) else v)
 def test_no_reaching_into_another_packages_private_names(pkg, path):
     others = set().union(*(PRIVATE[p] for p in ALLOWED if p != pkg)) - PRIVATE[pkg]
     bad = [f"line {n.lineno}: .{n.attr}" for n in ast.walk(ast.parse(path.read_text()))
@@ -94,10 +97,27 @@ def test_no_reaching_into_another_packages_private_names(pkg, path):
     assert not bad, f"{path.relative_to(ROOT)} uses private names of another package: " + "; ".join(bad)
 
 
-def test_the_scan_sees_a_violation(tmp_path):
-    """The scan is not vacuous: a dem module importing coupling, and coupling using a dem
-    private, are both caught."""
-    src = "from brittle.coupling.scene import Scene\n"
-    node = ast.parse(src).body[0]
-    assert package_of(node.module) == "coupling" and "coupling" not in ALLOWED["dem"]
+def test_the_scan_sees_a_violation(tmp_path, monkeypatch):
+    """The scan is not vacuous: both checks, run on modules written here, catch a dem module
+    importing coupling (and a private name of it), a top-level `import dem`, and a coupling
+    module using a dem private; a module that keeps the layers passes."""
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)  # messages name paths relative to it
+
+    def module(name, src):
+        path = tmp_path / name
+        path.write_text(src)
+        return path
+
+    upward = module("up.py", "from brittle.coupling.scene import Scene, _private\n")
+    with pytest.raises(AssertionError, match=r"up.py: line 1: dem imports brittle.coupling.scene; "
+                                             r"line 1: private _private from brittle.coupling.scene"):
+        test_imports_follow_the_layers("dem", upward)
+    with pytest.raises(AssertionError, match="import dem.bonds: use brittle.dem.bonds"):
+        test_imports_follow_the_layers("fem", module("bare.py", "import dem.bonds\n"))
     assert "_adj_ptr" in PRIVATE["dem"] and "_adj_ptr" not in PRIVATE["coupling"]
+    reach = module("reach.py", "def f(sim):\n    return sim._adj_ptr\n")
+    with pytest.raises(AssertionError, match=r"uses private names of another package: line 2: \._adj_ptr"):
+        test_no_reaching_into_another_packages_private_names("coupling", reach)
+    fine = module("fine.py", "from brittle.dem.bonds import install_bonds\n\n\ndef f(self):\n    return self._own\n")
+    test_imports_follow_the_layers("coupling", fine)
+    test_no_reaching_into_another_packages_private_names("coupling", fine)

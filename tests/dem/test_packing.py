@@ -105,7 +105,8 @@ def test_sample_radii_uniform_law():
     assert r.min() >= mean - half and r.max() <= mean + half
     assert abs(r.mean() - mean) < 4 * std / math.sqrt(n)
     assert abs(r.std() - std) < 0.02 * std
-    np.testing.assert_array_equal(r, sample_radii(n, mean, std, seed=1))
+    np.testing.assert_array_equal(r, sample_radii(n, mean, std, seed=1))  # the seed alone decides ...
+    assert not np.any(r == sample_radii(n, mean, std, seed=2))  # ... and decides them all
     assert np.all(sample_radii(5, mean) == mean)
     r = sample_radii(1000, rmin=0.228e-3, rmax=0.422e-3, seed=2)
     assert r.min() >= 0.228e-3 and r.max() <= 0.422e-3
@@ -246,7 +247,10 @@ def test_relaxation_removes_overlap_at_low_density(method):
     assert raw.overlap_stats()["max"] > 0.3
     assert p.info["converged"] and 0 < p.info["iterations"] < p.info["parameters"]["iterations"]
     assert p.overlap_stats()["max"] < 1e-3
-    assert p.info["overlap_max"] == p.overlap_stats()["max"]
+    # the largest overlap by brute force over every pair, relative to the mean radius
+    i, j = np.triu_indices(p.n, 1)
+    gap = np.hypot(p.x[j] - p.x[i], p.y[j] - p.y[i]) - p.r[i] - p.r[j]
+    assert p.info["overlap_max"] == max(-gap.min(), 0.0) / p.r.mean()
     assert inside(p)
 
 
@@ -314,12 +318,6 @@ def test_save_load_round_trip(tmp_path, suffix):
     assert [f.name for f in tmp_path.iterdir()] == [f"pack{suffix}"]  # no temporary left behind
 
 
-def write(tmp_path, text):
-    f = tmp_path / "bad.csv"
-    f.write_text(text)
-    return f
-
-
 @pytest.mark.parametrize(
     "text,match",
     [
@@ -333,9 +331,9 @@ def write(tmp_path, text):
         ("# width=1 height=1\nx,y,r\n", "no particles"),
     ],
 )
-def test_malformed_csv_refused_with_line_number(tmp_path, text, match):
+def test_malformed_csv_refused_with_line_number(text, match, write_file):
     with pytest.raises(InputError, match=match):
-        Packing.load(write(tmp_path, text))
+        Packing.load(write_file(text, "bad.csv"))
 
 
 def test_unknown_file_type_refused(tmp_path):

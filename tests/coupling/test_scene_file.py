@@ -1,6 +1,4 @@
 """Scene files: checked key by key; bad ones are refused with the key and the range."""
-import json
-
 import pytest
 
 from brittle.cases.cli import main
@@ -28,16 +26,10 @@ mode = "static"
 """
 
 
-def write(tmp_path, text, name="scene.toml"):
-    path = tmp_path / name
-    path.write_text(text)
-    return path
-
-
-def test_good_file_runs_through_the_cli(tmp_path, capsys):
-    path = write(tmp_path, GOOD)
+def test_good_file_runs_through_the_cli(tmp_path, write_file, printed_json):
+    path = write_file(GOOD, "scene.toml")
     assert main(["run", str(path), "--out", str(tmp_path / "out"), "--json"]) == 0
-    res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    res = printed_json()
     assert res["reaction_bottom"] == pytest.approx(res["applied_force"], rel=1e-6)
     assert res["energy_dem"] > 0
     assert (tmp_path / "out" / "run.json").exists()
@@ -53,52 +45,53 @@ def test_good_file_runs_through_the_cli(tmp_path, capsys):
     (('model = "rigid"', 'model = "steel"'), r"\[platens\] model='steel' is not one of"),
     (("value = 1e6", 'value = "1 MPa"'), r"\[loading\] value='1 MPa' must be a float"),
 ])
-def test_bad_values_are_refused_with_key_and_range(tmp_path, edit, message):
-    path = write(tmp_path, GOOD.replace(*edit))
+def test_bad_values_are_refused_with_key_and_range(edit, message, write_file):
+    path = write_file(GOOD.replace(*edit), "scene.toml")
     with pytest.raises(InputError, match=message):
         read(path)
 
 
-def test_bond_calibration_keys_reach_the_scene(tmp_path):
-    path = write(tmp_path, GOOD.replace("[platens]", "[bonds]\ncalibration = 1.2\nshear_calibration = 0.5\n[platens]"))
+def test_bond_calibration_keys_reach_the_scene(write_file):
+    path = write_file(GOOD.replace("[platens]", "[bonds]\ncalibration = 1.2\nshear_calibration = 0.5\n[platens]"),
+                      "scene.toml")
     scene, _ = scene_from_file(path)
     assert scene.calibration == 1.2 and scene.shear_calibration == 0.5
     with pytest.raises(InputError, match=r"\[bonds\] shear_calibration=0.0 is outside"):
-        read(write(tmp_path, GOOD.replace("[platens]", "[bonds]\nshear_calibration = 0.0\n[platens]")))
+        read(write_file(GOOD.replace("[platens]", "[bonds]\nshear_calibration = 0.0\n[platens]"), "scene.toml"))
 
 
-def test_radius_in_mm_by_mistake_does_not_fit_the_box(tmp_path):
+def test_radius_in_mm_by_mistake_does_not_fit_the_box(write_file):
     with pytest.raises(InputError, match="does not fit the box"):
-        scene_from_file(write(tmp_path, GOOD.replace("radius = 0.55e-3", "radius = 0.55")))
+        scene_from_file(write_file(GOOD.replace("radius = 0.55e-3", "radius = 0.55"), "scene.toml"))
 
 
-def test_malformed_toml_and_missing_packing(tmp_path):
+def test_malformed_toml_and_missing_packing(write_file):
     with pytest.raises(InputError, match="not valid TOML"):
-        read(write(tmp_path, "[packing\nn = 3"))
+        read(write_file("[packing\nn = 3", "scene.toml"))
     with pytest.raises(InputError, match=r"\[packing\] section is required"):
-        read(write(tmp_path, "[material]\nE = 30e9\n"))
+        read(write_file("[material]\nE = 30e9\n", "scene.toml"))
 
 
-def test_malformed_packing_file_is_refused_with_line_number(tmp_path):
+def test_malformed_packing_file_is_refused_with_line_number(tmp_path, write_file):
     (tmp_path / "pack.csv").write_text("x,y,r\n0.001,0.001,0.0005\n0.002,oops,0.0005\n")
-    path = write(tmp_path, '[packing]\nfile = "pack.csv"\n')
+    path = write_file('[packing]\nfile = "pack.csv"\n', "scene.toml")
     with pytest.raises(InputError, match="line 3"):
         scene_from_file(path)
 
 
-def test_cli_reports_bad_scene_as_error(tmp_path, capsys):
-    path = write(tmp_path, GOOD.replace("E = 30e9", "E = -1"))
+def test_cli_reports_bad_scene_as_error(tmp_path, capsys, write_file):
+    path = write_file(GOOD.replace("E = 30e9", "E = -1"), "scene.toml")
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
     assert "[material] E=-1.0 is outside" in capsys.readouterr().err
 
 
-def test_resumed_run_carries_on_its_history(tmp_path):
+def test_resumed_run_carries_on_its_history(tmp_path, write_file):
     """--resume: energy.csv and the VTK index of a run resumed from a checkpoint are those
     of the whole run (the checkpoint's history sits beside it), bit for bit."""
     dyn = GOOD.replace('mode = "static"', 'mode = "dynamic"\nrecord_every = 50\nsteps = {steps}')
     whole, first, rest = tmp_path / "whole", tmp_path / "first", tmp_path / "rest"
-    assert main(["run", str(write(tmp_path, dyn.format(steps=200), "a.toml")), "--out", str(whole)]) == 0
-    assert main(["run", str(write(tmp_path, dyn.format(steps=100), "b.toml")), "--out", str(first),
+    assert main(["run", str(write_file(dyn.format(steps=200), "a.toml")), "--out", str(whole)]) == 0
+    assert main(["run", str(write_file(dyn.format(steps=100), "b.toml")), "--out", str(first),
                  "--checkpoint-every", "1"]) == 0
     assert main(["run", str(tmp_path / "a.toml"), "--out", str(rest), "--resume",
                  str(first / "checkpoint.npz")]) == 0
@@ -112,6 +105,6 @@ def test_resumed_run_carries_on_its_history(tmp_path):
     (('model = "rigid"', 'model = "none"\nthickness = 0.02'), r"\[platens\] thickness: not used with model"),
     (('generator = "random"', 'generator = "hex"'), r"\[packing\] seed: not used by the hex lattice"),
 ])
-def test_keys_a_scene_would_ignore_are_refused(tmp_path, edit, message):
+def test_keys_a_scene_would_ignore_are_refused(edit, message, write_file):
     with pytest.raises(InputError, match=message):
-        scene_from_file(write(tmp_path, GOOD.replace(*edit)))
+        scene_from_file(write_file(GOOD.replace(*edit), "scene.toml"))

@@ -1,12 +1,12 @@
-"""brittle bench: the throughput measurement's JSON (issue 3's keys), printed and written."""
+"""brittle bench: the throughput measurement's JSON, printed and written."""
 import json
 
 
-def test_bench_prints_and_writes_the_throughput(tmp_path, capsys):
+def test_bench_prints_and_writes_the_throughput(tmp_path, printed_json):
     from brittle.cases import cli
 
     assert cli.main(["bench", "--particles", "500", "--steps", "20", "--out", str(tmp_path), "--json"]) == 0
-    printed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    printed = printed_json()
     written = json.loads((tmp_path / "bench.json").read_text())
     for k in ("particles", "bonds", "steps", "seconds_per_step", "bond_updates_per_second",
               "particle_steps_per_second"):

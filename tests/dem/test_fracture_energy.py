@@ -3,22 +3,19 @@ import numpy as np
 import pytest
 
 from brittle.checks import InputError
-from brittle.dem.bonds import baseline_stiffness, install_bonds
 from brittle.dem.material import Material
-from brittle.dem.simulation import Simulation
 
 R = 1e-3
 
 
-def chain(n, material, **kw):
-    """n equal discs in a row along x, touching, bonded neighbour to neighbour."""
-    x = np.arange(n) * 2 * R
-    y = np.zeros(n)
-    r = np.full(n, R)
-    b = install_bonds(x, y, r, gap=1e-9)
-    baseline_stiffness(b, material)
-    b.set_strength(material)
-    return Simulation(x, y, r, b, material, contacts=False, **kw)
+@pytest.fixture
+def chain(bonded_sim):
+    """Factory chain(n, material, **kw): n equal discs in a row along x, touching, bonded
+    neighbour to neighbour, without contacts."""
+    def make(n, material, **kw):
+        x = np.arange(n) * 2 * R
+        return bonded_sim(x, np.zeros(n), np.full(n, R), material, 1e-9, contacts=False, **kw)[0]
+    return make
 
 
 def total(sim):
@@ -40,7 +37,7 @@ STRENGTH = dict(E=30e9, nu=0.25, tensile_strength=3e6, cohesion=1e9)
 
 
 @pytest.mark.parametrize("gf, sign", [(1e-3, -1), (0.5, +1), (1e3, +1)])
-def test_two_disc_break_ledger_is_exact(gf, sign):
+def test_two_disc_break_ledger_is_exact(gf, sign, chain):
     """Kinetic energy 2e-3 J, stored at break 6e-4 J: G_f A = 2e-6 J (dE < 0, given back),
     1e-3 J (dE > 0, taken from the pair), 2 J (more than there is: banked)."""
     sim = chain(2, Material(**STRENGTH, fracture_energy=gf), fracture_correction=True, safety=0.02)
@@ -67,7 +64,7 @@ def test_two_disc_break_ledger_is_exact(gf, sign):
         assert e["bank"] == 0.0
 
 
-def test_bank_is_drained_as_kinetic_energy_appears():
+def test_bank_is_drained_as_kinetic_energy_appears(chain):
     """Break a bond under a prescribed pull (no kinetic energy at hand: all banked), then
     the vibration of the rest of the chain pays the debt without ever overdrawing it."""
     mat = Material(**STRENGTH, fracture_energy=50.0)
@@ -86,7 +83,7 @@ def test_bank_is_drained_as_kinetic_energy_appears():
     assert -sim.energy()["bank"] == pytest.approx(owed[-1], rel=1e-12, abs=1e-18)
 
 
-def test_softening_bond_dissipates_gf_area():
+def test_softening_bond_dissipates_gf_area(chain):
     gf = 20.0
     mat = Material(**STRENGTH, fracture_energy=gf)
     sim = chain(2, mat, bond_model="softening", safety=0.5)
@@ -104,9 +101,9 @@ def test_softening_bond_dissipates_gf_area():
     assert abs(e["residual"]) < 1e-4 * e["boundary_work"]
 
 
-def at_the_peak(gf, speed, fix_first=False):
-    """A softening pair stretched to its strength, pulled apart at 2 x speed: on the
-    envelope from the first step, so the only kink is the step that crosses w_f."""
+def at_the_peak(chain, gf, speed, fix_first=False):
+    """A softening pair (the chain factory) stretched to its strength, pulled apart at 2 x
+    speed: on the envelope from the first step, so the only kink is the step that crosses w_f."""
     mat = Material(**STRENGTH, fracture_energy=gf)
     sim = chain(2, mat, bond_model="softening", safety=0.5)
     b = sim.bonds
@@ -121,12 +118,12 @@ def at_the_peak(gf, speed, fix_first=False):
 
 
 @pytest.mark.parametrize("speed", [3.0, 10.0, 20.0])
-def test_softening_separation_returns_what_the_crossing_step_releases(speed):
+def test_softening_separation_returns_what_the_crossing_step_releases(speed, chain):
     """A step opens the pair by 0.14, 0.46, 0.93 w_f: the bond separates past w_f, still
     stretched (stored 0.01 ... 48 G_f A at x_n). What that step really released is given
     back to the pair by an impulse: D_frac = G_f A, the ledger closes, momentum is kept."""
     gf = 20.0
-    sim, wf = at_the_peak(gf, speed)
+    sim, wf = at_the_peak(chain, gf, speed)
     e0, p0 = total(sim), momentum(sim)
     assert 2 * speed * sim.dt / wf == pytest.approx(0.0464 * speed, rel=0.01)
     for _ in range(30):
@@ -142,9 +139,9 @@ def test_softening_separation_returns_what_the_crossing_step_releases(speed):
     assert sim.energy()["bank"] == 0.0
 
 
-def test_softening_separation_next_to_a_support_returns_to_the_free_disc():
+def test_softening_separation_next_to_a_support_returns_to_the_free_disc(chain):
     gf = 20.0
-    sim, wf = at_the_peak(gf, 10.0, fix_first=True)
+    sim, wf = at_the_peak(chain, gf, 10.0, fix_first=True)
     e0 = total(sim)
     sim.run(30)
     e = sim.energy()
@@ -153,7 +150,7 @@ def test_softening_separation_next_to_a_support_returns_to_the_free_disc():
     assert e["boundary_work"] == 0.0 and total(sim) == pytest.approx(e0, rel=1e-11)  # the support does no work
 
 
-def test_fracture_options_need_a_fracture_energy():
+def test_fracture_options_need_a_fracture_energy(chain):
     with pytest.raises(InputError, match="G_f"):
         chain(2, Material(**STRENGTH), fracture_correction=True)
     with pytest.raises(InputError, match="G_f"):
@@ -164,7 +161,7 @@ def test_fracture_options_need_a_fracture_energy():
         chain(2, Material(**STRENGTH, fracture_energy=1.0), bond_model="softening", fracture_correction=True)
 
 
-def test_synchronised_velocity_is_the_midpoint_of_the_step_under_a_ramped_load():
+def test_synchronised_velocity_is_the_midpoint_of_the_step_under_a_ramped_load(chain):
     """The correction takes kinetic energy at the synchronised velocity v- + dt/2 a; for a
     disc whose load is still ramping that is the midpoint of integrate's v- and v+ (with
     the full load instead it was not)."""

@@ -28,8 +28,10 @@ def test_faces_mass_and_fixed_dofs(side, lo, hi):
     np.testing.assert_allclose(pl.nodes[pl.load_face_nodes, 1], outer, atol=1e-15)
     f = pl.pressure_forces(P)
     assert f[1::2].sum() == pytest.approx((-1 if side == "top" else 1) * P * W * 2.0, rel=1e-13)
-    if side == "bottom":
-        np.testing.assert_array_equal(pl.fixed_dofs, np.sort(np.r_[2 * pl.load_face_nodes, 2 * pl.load_face_nodes + 1]))
+    if side == "bottom":  # both DOFs of every node on the outer face y = -TP, found by position
+        outer_nodes = np.flatnonzero(np.abs(pl.nodes[:, 1] - lo) < 1e-12)
+        assert outer_nodes.size >= 21
+        np.testing.assert_array_equal(pl.fixed_dofs, np.sort(np.r_[2 * outer_nodes, 2 * outer_nodes + 1]))
     else:
         assert pl.fixed_dofs.size == 0
 
@@ -57,7 +59,8 @@ def test_bottom_platen_reaction_balances_load():
     assert reaction[2 * pl.load_face_nodes + 1].sum() == pytest.approx(P * W, rel=1e-10)
     # between uniaxial strain (eps_xx = 0 everywhere) and free lateral faces
     lam, mu = lame(STEEL_E, STEEL_NU)
-    assert P**2 * W * TP / (2 * (lam + 2 * mu)) < pl.strain_energy(u) < P**2 * (1 - STEEL_NU**2) * W * TP / (2 * STEEL_E)
+    assert (P**2 * W * TP / (2 * (lam + 2 * mu)) < pl.strain_energy(u)
+            < P**2 * (1 - STEEL_NU**2) * W * TP / (2 * STEEL_E))
 
 
 def test_critical_time_step_eigsh_matches_dense_and_gershgorin_is_safe():

@@ -1,33 +1,28 @@
 """Kernel bookkeeping: measured energies independent of how a run is cut into calls, the
 drift check of the contact list, the shear history a rebuild carries over, the
 NaN-propagating max speed."""
-import math
 
 import numpy as np
 import pytest
 
 from brittle.checks import InputError
 from brittle.dem import kernels as kr
-from brittle.dem.bonds import baseline_stiffness, install_bonds
-from brittle.dem.material import Material
-from brittle.dem.packing import random_packing
-from brittle.dem.simulation import Simulation
-
-MAT = Material(E=30e9, nu=0.22, tensile_strength=3e6, cohesion=3e6, friction_angle=30.0)
 
 
-def pulled(n=300, size=0.01, seed=3, skin=None):
-    p = random_packing(n, size, size, radius=size / math.sqrt(n * math.pi), seed=seed)
-    b = install_bonds(p.x, p.y, p.r, p.default_gap, MAT.thickness)
-    baseline_stiffness(b, MAT)
-    b.set_strength(MAT)
-    sim = Simulation(p.x, p.y, p.r, b, MAT, local_damping=0.2, skin=skin)
-    sim.fix(p.y < p.y.min() + 2 * p.r.mean())
-    sim.fix(p.y > p.y.max() - 2 * p.r.mean(), dofs=("y",), velocity=2.0)
-    return sim
+@pytest.fixture
+def pulled(dense_pack, breakable_rock, bonded_sim):
+    """Factory pulled(skin=None): 300 bonded discs in a 1 x 1 cm box, damped, the bottom
+    band held and the top band pulled up at 2 m/s: bonds break, contacts form."""
+    def make(n=300, size=0.01, seed=3, skin=None):
+        p = dense_pack(n, size, seed)
+        sim, _ = bonded_sim(p.x, p.y, p.r, breakable_rock, p.default_gap, local_damping=0.2, skin=skin)
+        sim.fix(p.y < p.y.min() + 2 * p.r.mean())
+        sim.fix(p.y > p.y.max() - 2 * p.r.mean(), dofs=("y",), velocity=2.0)
+        return sim
+    return make
 
 
-def test_energies_do_not_depend_on_how_a_run_is_cut_into_calls():
+def test_energies_do_not_depend_on_how_a_run_is_cut_into_calls(pulled):
     """Stored energies are summed on the last step of a call only; dissipation and work
     every step. One call of 3000 steps and 300 calls of 10 give the same run bit for bit."""
     whole, pieces = pulled(), pulled()
@@ -41,7 +36,7 @@ def test_energies_do_not_depend_on_how_a_run_is_cut_into_calls():
     assert abs(whole.energy()["residual_fraction"]) < 1e-2
 
 
-def test_unbalanced_force_is_that_of_the_last_step_of_a_call():
+def test_unbalanced_force_is_that_of_the_last_step_of_a_call(pulled):
     """diag SUM_UNBALANCED / N_FREE, summed on the last step of a call only: sum |F + ramp
     F_ext + m g| over the free and the loaded translational DOFs of the forces of that step."""
     sim = pulled()
@@ -69,7 +64,7 @@ def test_stale_contact_list_only_when_a_disc_really_drifted():
     assert diag[kr.MAX_DRIFT] == pytest.approx(0.5, rel=1e-15)
 
 
-def test_rebuild_keeps_the_shear_history_of_surviving_contacts_only():
+def test_rebuild_keeps_the_shear_history_of_surviving_contacts_only(pulled):
     """rebuild_contacts carries each contact's stored shear displacement over by its (i, j)
     key; a new candidate starts at zero; bonded pairs never become contacts; a checkpoint
     whose contact list is out of order is refused (the carry-over relies on it)."""

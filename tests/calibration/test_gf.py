@@ -1,4 +1,4 @@
-"""G_f back-analysis (paper.md section 4): the fit and bracket logic on known f(G_f),
+"""G_f back-analysis (the paper's section 4): the fit and bracket logic on known f(G_f),
 the experiment CSV checks, and a synthetic recovery on a small particle scene."""
 from functools import partial
 
@@ -79,12 +79,6 @@ def test_too_few_distinct_trials_for_the_degree():
         fit_root([1.0, 2.0], [-1.0, 1.0], degree=2)
 
 
-def write(tmp_path, text):
-    p = tmp_path / "curve.csv"
-    p.write_text(text)
-    return p
-
-
 GOOD = ["0,0", "5e-06,8000", "1e-05,15000", "1.5e-05,20000", "2e-05,14000", "2.5e-05,9000", "3e-05,5000",
         "3.5e-05,2000", "4e-05,0"]
 
@@ -95,10 +89,13 @@ def curve_text(header="", **lines):
     return header + "\n".join(rows) + "\n"
 
 
-def test_good_curve_with_header_and_comments(tmp_path):
-    c = read_curve(write(tmp_path, curve_text("# test\ndisplacement_m, force_N_per_m\n", l2="5e-06; 8000 # x")))
+def test_good_curve_with_header_and_comments(write_file):
+    c = read_curve(write_file(curve_text("# test\ndisplacement_m, force_N_per_m\n", l2="5e-06; 8000 # x"),
+                              "curve.csv"))
     assert c.displacement.size == 9
-    assert c.work() == pytest.approx(np.trapezoid(c.force, c.displacement))
+    # the trapezoid by hand: steps of 5e-6 m, zero force at both ends, so h * (sum of the
+    # inner forces) = 5e-6 * (8 + 15 + 20 + 14 + 9 + 5 + 2) kN/m = 0.365 J/m
+    assert c.work() == pytest.approx(0.365)
 
 
 @pytest.mark.parametrize("text, match", [
@@ -111,13 +108,13 @@ def test_good_curve_with_header_and_comments(tmp_path):
     ("".join(f"{k * 1e-6},{-1.0 - k}\n" for k in range(6)), r"force <= 0 at every point"),
     (curve_text(l4="1.5e-05,2e9"), r"line 4: force=2000000000.0 N/m; allowed: \|F\| <= 1e\+08"),
 ])
-def test_bad_curves_are_refused_with_the_line(tmp_path, text, match):
+def test_bad_curves_are_refused_with_the_line(text, match, write_file):
     with pytest.raises(InputError, match=match):
-        read_curve(write(tmp_path, text))
+        read_curve(write_file(text, "curve.csv"))
 
 
-def test_cli_refuses_a_bad_curve(tmp_path, capsys):
-    p = write(tmp_path, "d,F\n0,0\n1e-5,x\n")
+def test_cli_refuses_a_bad_curve(tmp_path, capsys, write_file):
+    p = write_file("d,F\n0,0\n1e-5,x\n", "curve.csv")
     assert cli.main(["gf", "--experiment", str(p), "--out", str(tmp_path / "o")]) == 2
     assert "line 3" in capsys.readouterr().err
 

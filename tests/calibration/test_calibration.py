@@ -1,4 +1,4 @@
-"""Strain-energy calibration (issue 5): alpha of a lattice, fits, corrected scene, inputs."""
+"""Strain-energy calibration: alpha of a lattice, fits, corrected scene, inputs."""
 import math
 
 import numpy as np
@@ -9,14 +9,13 @@ from brittle.calibration.conditions import condition_specs, heldout_specs, parse
 from brittle.calibration.elastic import two_parameter
 from brittle.calibration.energy import ReferenceCache, calibration_setup, load_bearing, reference_key, solve_scene
 from brittle.checks import InputError
-from brittle.coupling.platens import PlatenSpec
-from brittle.coupling.scene import Pressure, Scene
+from brittle.coupling.scene import Scene
 from brittle.dem.material import Material
-from brittle.dem.packing import Packing, hex_lattice, radius_for_area_fraction, random_packing, sample_radii
+from brittle.dem.packing import Packing, hex_lattice, sample_radii
 from brittle.fem.reference import analytic_energy
 
 
-def test_hex_lattice_alpha_matches_closed_form():
+def test_hex_lattice_alpha_matches_closed_form(hex_platen_scene):
     """Hex lattice between rigid frictionless platens, load p W t: the lattice carries
     sigma = p W / W_l over its width W_l = columns * a, so U_bonds ~ sigma^2 W_l H_c /
     (2 E_2D) with E_2D = 2 sqrt3 kn (kn + ks) / ((3 kn + ks) t) and H_c the height between
@@ -24,10 +23,10 @@ def test_hex_lattice_alpha_matches_closed_form():
     plane-strain continuum p^2 (1 - nu^2) W H / (2 E); the free edges' boundary layer makes
     the lattice up to 2 % softer. The affine descriptor: the closed form up to the edge
     columns' missing bonds (< 2 %), non-affinity ~ 0 (only the edge discs are out of balance)."""
-    p = hex_lattice(1200, 0.03, 0.03)
-    mat = Material(E=30e9, nu=0.25)
-    pressure = 1e6
-    s = solve_scene(Scene(p, mat, platens=PlatenSpec(model="rigid"), loading=Pressure(pressure)))
+    scene = hex_platen_scene
+    p, mat, pressure = scene.packing, scene.material, scene.loading.value
+    assert (mat.E, mat.nu, pressure) == (30e9, 0.25, 1e6)
+    s = solve_scene(scene)
     kn, ks = mat.E, mat.G  # baseline rule, equal radii: E t, G t
     e2d = 2 * math.sqrt(3) * kn * (kn + ks) / (3 * kn + ks)
     cols, a = p.info["columns"], p.info["spacing"]
@@ -52,7 +51,8 @@ def test_power_law_and_rival_recover_synthetic_parameters():
     assert (p["a"], p["b"], p["r2"], p["r2_log"]) == pytest.approx((9.13, -2.55, 1.0, 1.0), rel=1e-10)
     al = fits.power_alpha(p, u)
     assert al["alpha_a"] == pytest.approx(9.13 / u)
-    assert al["alpha_a"] * al["coordination_at_alpha_1"] ** al["alpha_b"] == pytest.approx(1.0)
+    # alpha = 1 where the synthetic law itself meets U_fem: 9.13 N^-2.55 = u
+    assert 9.13 * al["coordination_at_alpha_1"] ** -2.55 == pytest.approx(u, rel=1e-9)
     rng = np.random.default_rng(0)
     y = u * 2.0 / (N - 3.0) * (1 + 1e-3 * rng.standard_normal(N.size))
     r = fits.rival(N, y, u)
@@ -63,6 +63,10 @@ def test_power_law_and_rival_recover_synthetic_parameters():
 
 
 def test_extended_law_recovers_synthetic_parameters():
+    # the law by hand at one point: U_aff 0.12, r 0.2, U_i 0.005, U_fem 0.15 and (lambda, mu)
+    # (1.03, 0.3): 1 - 1.03 0.2 - 0.3 0.2^2 = 0.782, alpha = (0.12 / 0.782 + 0.005) / 0.15
+    assert fits.extended_alpha((1.03, 0.3), 0.12, 0.2, 0.005, 0.15) == pytest.approx((0.12 / 0.782 + 0.005) / 0.15,
+                                                                                    rel=1e-12)
     rng = np.random.default_rng(1)
     n = 20
     aff, r, ui = rng.uniform(0.11, 0.16, n), rng.uniform(0.0, 0.3, n), rng.uniform(0.0, 0.01, n)
@@ -83,9 +87,8 @@ def test_fits_refuse_too_few_or_bad_points():
 
 
 @pytest.fixture(scope="module")
-def small_pack():
-    n = 200
-    return load_bearing(random_packing(n, 0.1, 0.1, radius=radius_for_area_fraction(n, 0.1, 0.1), seed=3))
+def small_pack(dense_pack):
+    return load_bearing(dense_pack(200, 0.1, seed=3))
 
 
 def test_corrected_scene_reproduces_fe_energy(small_pack, tmp_path):

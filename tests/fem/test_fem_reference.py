@@ -78,11 +78,10 @@ def test_bad_input_refused(kwargs, match):
         solve_reference(**kwargs)
 
 
-def test_cli_json_and_files(tmp_path, capsys):
+def test_cli_json_and_files(tmp_path, printed_json):
     out = tmp_path / "ref"
     assert main(["reference", "--elements", "1500", "--interface", "none", "--out", str(out), "--json"]) == 0
-    line = capsys.readouterr().out.strip().splitlines()[-1]
-    s = json.loads(line)
+    s = printed_json()
     for key in ("specimen_elements", "energy", "energy_platens", "energy_total", "analytic", "reaction_bottom",
                 "applied_force", "wall_time", "relative_error", "interface", "plane"):
         assert key in s

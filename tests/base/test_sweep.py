@@ -1,7 +1,10 @@
 """Calibration sweeps through executors: a dask LocalCluster, empty sweeps, the CLI."""
 import json
+import math
 
+import numpy as np
 import pytest
+from scipy.stats import linregress
 
 from brittle.calibration.conditions import HELDOUT, PackingSpec
 from brittle.calibration.energy import ReferenceCache
@@ -32,10 +35,21 @@ def test_sweep_on_a_dask_local_cluster(tmp_path):
     runs = study["runs"]
     assert len(runs) == 6 and sum(r["heldout"] for r in runs) == 1
     law = study["laws"]["all"]
-    assert law["runs"] == 5 and law["paper"]["b"] < 0 and 0 < law["paper"]["r2"] <= 1
+    assert law["runs"] == 5 and law["paper"]["b"] < 0 and 0 < law["paper"]["r2"]
+    # the paper's law is a straight line in log-log: another regression of the fit runs
+    fit = [r for r in runs if not r["heldout"]]
+    ref = linregress(np.log([r["coordination"] for r in fit]), np.log([r["U_dem"] for r in fit]))
+    assert law["paper"]["b"] == pytest.approx(ref.slope, rel=1e-9)
+    assert law["paper"]["a"] == pytest.approx(math.exp(ref.intercept), rel=1e-9)
+    assert law["paper"]["r2_log"] == pytest.approx(ref.rvalue**2, rel=1e-9)
+    # FE reference between frictionless platens: the uniform plane-strain state,
+    # U = p^2 (1 - nu^2) W H t / (2 E) with p = 1 MPa, nu = 0.3, E = 30 GPa, t = 1 m (to 1e-4)
+    u_closed = 1e6**2 * (1 - 0.3**2) * W * W / (2 * 30e9)
     for r in runs:
-        assert r["U_dem"] == pytest.approx(r["U_bonds"] + r["U_interface"])
-        assert r["alpha"] == pytest.approx(r["U_dem"] / r["U_fem"])
+        assert r["reaction_error"] < 1e-9  # each static solve in equilibrium: bottom reaction = load
+        assert r["U_affine"] <= r["U_bonds"]  # the best affine field bounds the bond energy from below
+        assert r["U_fem"] == pytest.approx(u_closed, rel=1e-4)
+        assert r["alpha"] == pytest.approx(r["U_dem"] / u_closed, rel=1e-4)
         assert abs(r["error_extended"]) < abs(r["error_uncorrected"]) + 0.02
     assert abs(study["relax"][0]["difference"]) < 1e-3  # DR reaches the static energy
 
@@ -58,7 +72,7 @@ def test_cli_refuses_bad_conditions(bad, capsys):
     assert "conditions=" in err and "allowed" in err
 
 
-def test_cli_writes_outputs(tmp_path, capsys, monkeypatch):
+def test_cli_writes_outputs(tmp_path, monkeypatch, printed_json):
     """The CLI path (CSV, figures, JSON line) on the tiny sweep."""
     import brittle.cases.calibrate as calibrate
 
@@ -67,7 +81,7 @@ def test_cli_writes_outputs(tmp_path, capsys, monkeypatch):
     rc = cli.main(["calibrate", "--conditions", "1,2", "--workers", "1", "--elements", "1500",
                    "--two-parameter-nu", "0", "--out", str(out), "--json"])
     assert rc == 0
-    res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    res = printed_json()
     for key in ("runs", "fit_a", "fit_b", "fit_r2", "rival_r2", "alpha_a", "alpha_b", "coordination_at_alpha_1",
                 "max_error_uncorrected", "max_error_corrected", "max_error_heldout", "wall_time"):
         assert key in res

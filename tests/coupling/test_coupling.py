@@ -6,18 +6,15 @@ import pytest
 
 from brittle.coupling.platens import PlatenSpec
 from brittle.coupling.scene import Pressure, Scene, Velocity, calibration_scene
-from brittle.dem import static
 from brittle.dem.material import Material
-from brittle.dem.measure import affine_strain, hex_interior_window
-from brittle.dem.packing import Packing, hex_lattice, random_packing
+from brittle.dem.packing import Packing
 
 SIZE = 0.01
 
 
 @pytest.fixture(scope="module")
-def pack():
-    n = 200
-    return random_packing(n, SIZE, SIZE, radius=SIZE / math.sqrt(n * math.pi), seed=3)
+def pack(dense_pack):
+    return dense_pack(200, SIZE, seed=3)
 
 
 def scene(pack, model, **kw):
@@ -76,30 +73,24 @@ def test_stiff_fe_platens_give_rigid_answer_and_models_agree(pack):
         assert relaxed["fe-static"][key] == pytest.approx(relaxed["fe-dynamic"][key], rel=1e-3)
 
 
-def test_hex_specimen_between_frictionless_platens_matches_lattice():
-    """Interior bonds: the lattice energy density 1/2 lambda tr(e)^2 + mu e:e (theory-notes,
+def test_hex_specimen_between_frictionless_platens_matches_lattice(hex_platen_scene, hex_interior):
+    """Interior bonds: the lattice energy density 1/2 lambda tr(e)^2 + mu e:e (docs/theory.md, 'Closed forms',
     lambda = sqrt3/4 (kn - ks), mu = sqrt3/4 (kn + ks)) at the interior strain; interface
     springs: F^2/(2 kn_i) per face disc with F = p W t / columns; the whole specimen within
     2 % above sigma^2 W_l H / (2 E_2D), sigma = p W / W_l on the lattice width W_l (the free
     edges' softer boundary layer makes the difference)."""
-    p = hex_lattice(1200, 0.03, 0.03)
-    a, mat = p.info["spacing"], Material(E=30e9, nu=0.25)
-    pressure = 1e6
-    run = Scene(p, mat, platens=PlatenSpec(model="rigid"), loading=Pressure(pressure)).build()
+    p, pressure = hex_platen_scene.packing, hex_platen_scene.loading.value
+    a = p.info["spacing"]
+    run = hex_platen_scene.build()
     s = run.solve_static()
-    u = s["u"]
     b = run.dem.bonds
     kn, ks = b.kn[0], b.ks[0]
-    e, _, _ = static.pair_energies(u.T.ravel(), p.x, p.y, b.i, b.j, b.ratio_i, b.kn, b.ks)
     nc = p.info["columns"]
-    xl, xh, yl, yh = hex_interior_window(p)
-    inside = lambda x, y: (x > xl) & (x < xh) & (y > yl) & (y < yh)  # noqa: E731
-    inner = inside(p.x, p.y)
-    eps = affine_strain(p.x[inner], p.y[inner], u[0, inner], u[1, inner])
+    inside = hex_interior(p, b, s["u"])
+    eps = inside.strain
     lam, mu = math.sqrt(3) / 4 * (kn - ks), math.sqrt(3) / 4 * (kn + ks)
     w = 0.5 * lam * np.trace(eps) ** 2 + mu * np.sum(eps * eps)
-    m = inside(0.5 * (p.x[b.i] + p.x[b.j]), 0.5 * (p.y[b.i] + p.y[b.j]))
-    assert e[m].sum() == pytest.approx(w * (xh - xl) * (yh - yl), rel=5e-3)
+    assert inside.energy[inside.bonds].sum() == pytest.approx(w * inside.area, rel=5e-3)
     it = run.iface
     assert it["p"].size == 2 * nc
     F = pressure * p.width / nc
@@ -164,27 +155,24 @@ def test_ramp_in_seconds_uses_the_scene_time_step(pack, model):
 
 def test_pressure_on_the_top_particles_is_ramped(pack):
     """Without platens the top particles carry the pressure as loads; they ramp like a
-    prescribed velocity (ramp_factor), so the first step moves them by ramp(0) of it."""
-    from brittle.dem import kernels as kr
-
+    prescribed velocity (linearly over N steps), so the first step moves them by 1/N of it."""
     N = 400
     run = Scene(pack, Material(E=30e9, nu=0.25), platens=None, loading=Pressure(1e6, ramp_steps=N)).build()
     top = run.top_particles
     full = run.dem.fext[1, top].copy()
     run.run(1)  # from rest and (all but round-off) stress free: the load acts alone in the first step
-    expected = run.dt * kr.ramp_factor(0, N) * full / run.dem.m[1, top]
+    expected = run.dt * (1.0 / N) * full / run.dem.m[1, top]  # the first step carries 1/N of the load
     assert np.allclose(run.dem.v[1, top], expected, rtol=1e-6, atol=0.0)  # unramped: N times more
 
 
 def test_pressure_on_a_dynamic_platen_is_ramped_once(pack):
     """The top platen's nodal load ramps like the particles' (integrate applies ramp_factor
-    to it; a second ramp in the coupled loop once made it ramp squared)."""
-    from brittle.dem import kernels as kr
-
+    to it: 1/N in the first step; a second ramp in the coupled loop once made it ramp
+    squared, 1/N^2)."""
     N = 300
     run = scene(pack, "fe-dynamic", loading=Pressure(1e6, ramp_steps=N))
     pl = run.pl
     loaded = np.nonzero(pl.fext0 != 0.0)
     run.run(1)  # from rest: the undeformed platen's nodes feel only the load in the first step
-    expected = run.dt * kr.ramp_factor(0, N) * pl.fext0[loaded] / pl.m[loaded]
+    expected = run.dt * (1.0 / N) * pl.fext0[loaded] / pl.m[loaded]  # 1/N of the load in the first step
     assert np.allclose(pl.v[loaded], expected, rtol=1e-6, atol=0.0)

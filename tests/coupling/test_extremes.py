@@ -1,4 +1,4 @@
-"""Stability at the extremes (issue 8).
+"""Stability at the extremes.
 
 Every scenario either runs bounded (finite state, no NaN) with the energy ledger
 closed, or stops at once with an error that says what went wrong and what to change.
@@ -76,13 +76,6 @@ def pack200():
     return condition1(200)
 
 
-def bonded_sim(pack, material=ROCK, **kw):
-    b = install_bonds(pack.x, pack.y, pack.r, pack.default_gap, material.thickness)
-    baseline_stiffness(b, material)
-    b.set_strength(material)
-    return Simulation(pack.x, pack.y, pack.r, b, material, **kw)
-
-
 # ----- condition 5 at std 0.35 mm (radius ratio about 14) ----------------------------------
 def test_condition5_radius_ratio_14_runs_and_relaxes_to_the_static_solution():
     # the paper's radii on a 3 x 3 cm box: n from n pi E[r^2] = W H, E[r^2] = mean^2 + std^2
@@ -153,15 +146,16 @@ def test_condition1_50000_particles_static_solve_and_steps():
 
 
 # ----- time step at 0.95 and 1.05 of the limit --------------------------------------------
-def test_dt_above_the_limit_is_refused_naming_both_numbers(pack200):
-    sim = bonded_sim(pack200, contacts=False)
+def test_dt_above_the_limit_is_refused_naming_both_numbers(pack200, bonded_sim):
+    p = pack200
+    sim, _ = bonded_sim(p.x, p.y, p.r, ROCK, p.default_gap, contacts=False)
     crit = sim.dt_crit
     with pytest.raises(InputError) as e:
         sim.dt = 1.05 * crit
     assert mentions(str(e.value), 1.05 * crit, 1e-5) and mentions(str(e.value), crit, 1e-5)
     assert sim.dt == pytest.approx(0.8 * crit)   # the refused value was not kept
     with pytest.raises(InputError) as e:
-        bonded_sim(pack200, contacts=False, dt=1.05 * crit)
+        bonded_sim(p.x, p.y, p.r, ROCK, p.default_gap, contacts=False, dt=1.05 * crit)
     assert mentions(str(e.value), 1.05 * crit, 1e-5) and mentions(str(e.value), crit, 1e-5)
     # coupled: the particles' dt is checked against the coupled limit
     run = calibration_scene(pack200, platens=PlatenSpec(model="fe-dynamic")).build()
@@ -179,9 +173,9 @@ def test_coupled_dt_above_the_limit_is_refused(pack200):
     assert mentions(str(e.value), 1.05 * run.dt_crit, 1e-5) and mentions(str(e.value), run.dt_crit, 1e-5)
 
 
-def test_dt_at_095_of_the_limit_runs_bounded_with_the_ledger_closed(pack200):
+def test_dt_at_095_of_the_limit_runs_bounded_with_the_ledger_closed(pack200, bonded_sim):
     p = pack200
-    sim = bonded_sim(p, contacts=False)
+    sim, _ = bonded_sim(p.x, p.y, p.r, ROCK, p.default_gap, contacts=False)
     sim.dt = 0.95 * sim.dt_crit
     bottom = p.y - p.r < (p.y - p.r).min() + p.default_gap
     top = p.y + p.r > (p.y + p.r).max() - p.default_gap
@@ -457,8 +451,9 @@ def test_top_platen_lifted_beyond_the_skin_finds_the_specimen_again(pack200):
 
 
 # ----- watchdog -------------------------------------------------------------------------------
-def test_watchdog_stops_a_run_with_dt_beyond_the_limit(pack200):
-    sim = bonded_sim(pack200, contacts=False)
+def test_watchdog_stops_a_run_with_dt_beyond_the_limit(pack200, bonded_sim):
+    p = pack200
+    sim, _ = bonded_sim(p.x, p.y, p.r, ROCK, p.default_gap, contacts=False)
     rng = np.random.default_rng(4)
     sim.v[:2] = rng.normal(0.0, 1e-3, size=(2, sim.n))
     sim._dt = 10 * sim.dt_crit           # past the setter's check, on purpose
@@ -468,10 +463,9 @@ def test_watchdog_stops_a_run_with_dt_beyond_the_limit(pack200):
     assert sim.step_count < 1000         # at once, not after the requested steps
     step = int(re.search(r"step (\d+)", msg).group(1))
     assert step == sim.step_count
-    p = int(re.search(r"particle (\d+)", msg).group(1))
-    assert 0 <= p < sim.n
+    k = int(re.search(r"particle (\d+)", msg).group(1))
     speed = np.hypot(sim.v[0], sim.v[1])
-    assert not np.isfinite(speed[p]) or speed[p] == np.nanmax(speed)
+    assert not np.isfinite(speed[k]) or speed[k] == np.nanmax(speed)  # the fastest (or a non-finite) disc
     assert mentions(msg, sim.dt, 1e-3) and mentions(msg, sim.dt_crit, 1e-3)   # the likely cause
     assert "safety" in msg
 
@@ -537,7 +531,9 @@ def test_coupled_watchdog_stops_an_unstable_run(pack200):
     msg = str(e.value)
     assert run.dem.step_count < 1000
     assert int(re.search(r"step (\d+)", msg).group(1)) == run.dem.step_count
-    assert 0 <= int(re.search(r"particle (\d+)", msg).group(1)) < run.dem.n
+    k = int(re.search(r"particle (\d+)", msg).group(1))
+    speed = np.hypot(run.dem.v[0], run.dem.v[1])
+    assert not np.isfinite(speed[k]) or speed[k] == np.nanmax(speed)  # the fastest (or a non-finite) disc
 
 
 def test_coupled_watchdog_names_the_time_step_in_use(pack200):

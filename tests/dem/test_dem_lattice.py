@@ -1,21 +1,21 @@
-"""Hexagonal lattice: elastic constants against the closed forms of theory-notes.md."""
+"""Hexagonal lattice: elastic constants against the closed forms of docs/theory.md."""
 import math
 
 import numpy as np
 import pytest
 
-from brittle.dem import static
 from brittle.dem.bonds import install_bonds
 from brittle.dem.material import Material
-from brittle.dem.measure import affine_strain, hex_interior_window, isotropic_moduli, virial_stress
+from brittle.dem.measure import isotropic_moduli
 from brittle.dem.packing import hex_lattice
 from brittle.dem.simulation import Simulation
 
 KN = 1e10
 
 
-def lattice_sim(n=2000, ratio=0.5, size=0.05, **kw):
-    p = hex_lattice(n, size, size)
+def lattice_sim(n=2000, ratio=0.5, size=0.05, p=None, **kw):
+    """Hexagonal lattice of n discs in a size x size box (or the lattice p), bonds kn = KN and ks = ratio kn."""
+    p = hex_lattice(n, size, size) if p is None else p
     b = install_bonds(p.x, p.y, p.r, gap=1e-6 * p.r[0])
     b.kn[:] = KN
     b.ks[:] = ratio * KN
@@ -38,23 +38,17 @@ def closed_form(ratio):
 
 
 @pytest.mark.parametrize("ratio", [0.0, 0.12, 0.5, 1.0])
-def test_hex_lattice_moduli_from_interior(ratio):
+def test_hex_lattice_moduli_from_interior(ratio, hex_lattice_5cm, hex_interior):
     """Interior strain (affine fit of particle displacements) and interior virial stress
     give E_2D, nu_2D; the free edges' boundary layer is outside the window."""
-    p, b, sim = lattice_sim(ratio=ratio)
+    p, b, sim = lattice_sim(ratio=ratio, p=hex_lattice_5cm)
     assert p.n >= 2000
     F = 1e3
     bottom, top = uniaxial(sim, p, force=F)
     u = sim.solve_static()["u"]
-    xl, xh, yl, yh = hex_interior_window(p)
-    inside = lambda x, y: (x > xl) & (x < xh) & (y > yl) & (y < yh)  # noqa: E731
-    inner = inside(p.x, p.y)
-    strain = affine_strain(p.x[inner], p.y[inner], u[0, inner], u[1, inner])
-    _, dn, ds = static.pair_energies(u.T.ravel(), p.x, p.y, b.i, b.j, b.ratio_i, b.kn, b.ks)
-    m = inside(0.5 * (p.x[b.i] + p.x[b.j]), 0.5 * (p.y[b.i] + p.y[b.j]))
-    area = (xh - xl) * (yh - yl)
-    assert m.sum() == pytest.approx(3 * area / (math.sqrt(3) / 2 * p.info["spacing"] ** 2), abs=0.5)
-    stress = virial_stress(p.x, p.y, b.i[m], b.j[m], b.kn[m] * dn[m], b.ks[m] * ds[m], area=area)
+    inside = hex_interior(p, b, u)
+    strain, stress, area = inside.strain, inside.stress, inside.area
+    assert inside.bonds.sum() == pytest.approx(3 * area / (math.sqrt(3) / 2 * p.info["spacing"] ** 2), abs=0.5)
     E, nu = isotropic_moduli(stress, strain)
     E_th, nu_th = closed_form(ratio)
     assert E == pytest.approx(E_th, rel=5e-3)
@@ -114,7 +108,8 @@ def test_stable_at_095_of_critical_timestep():
 
 
 def test_gershgorin_bound_is_safe_for_the_lattice():
-    """theory-notes: exact dt_crit/sqrt(m/kn) = 0.816 (ks = 0) ... 0.408 (ks = kn); the bound is below."""
+    """docs/theory.md ('Closed forms'): exact dt_crit/sqrt(m/kn) = 0.816 (ks = 0) ... 0.408
+    (ks = kn); the bound is below."""
     for ratio, exact in [(0.0, 0.816), (0.12, 0.801), (0.5, 0.577), (1.0, 0.408)]:
         p, b, sim = lattice_sim(n=400, ratio=ratio)
         scaled = sim.dt_crit / math.sqrt(sim.m[0, 0] / KN)

@@ -1,5 +1,4 @@
 """Checkpoints: a run resumed from one gives the same results bit for bit."""
-import math
 
 import numpy as np
 import pytest
@@ -7,21 +6,22 @@ import pytest
 from brittle.checks import InputError
 from brittle.coupling.platens import PlatenSpec
 from brittle.coupling.scene import Scene, Velocity
-from brittle.dem.material import Material
-from brittle.dem.packing import random_packing
-
-MAT = Material(E=30e9, nu=0.22, tensile_strength=3e6, cohesion=3e6, friction_angle=30.0)
 
 
-def scene(n=300, model="fe-dynamic", seed=4):
-    size = 0.01
-    p = random_packing(n, size, size, radius=size / math.sqrt(n * math.pi), seed=seed)
-    platens = PlatenSpec(model=model, elements_along_width=10) if model else None
-    return Scene(p, MAT, platens=platens, interface="frictional", loading=Velocity(-0.3, 200), local_damping=0.3)
+@pytest.fixture
+def scene(dense_pack, breakable_rock):
+    """Factory scene(n, model, seed): n discs in a 1 x 1 cm box pulled down at 0.3 m/s
+    through FE platens of `model` (None: no platens), frictional interface, damped."""
+    def make(n=300, model="fe-dynamic", seed=4):
+        p = dense_pack(n, 0.01, seed)
+        platens = PlatenSpec(model=model, elements_along_width=10) if model else None
+        return Scene(p, breakable_rock, platens=platens, interface="frictional", loading=Velocity(-0.3, 200),
+                     local_damping=0.3)
+    return make
 
 
 @pytest.mark.parametrize("model", ["fe-dynamic", "fe-static", None])
-def test_resume_is_bit_for_bit(tmp_path, model):
+def test_resume_is_bit_for_bit(tmp_path, model, scene):
     sc = scene(model=model)
     whole = sc.build()
     whole.run(3000)
@@ -40,7 +40,7 @@ def test_resume_is_bit_for_bit(tmp_path, model):
         assert np.array_equal(whole.pl.q, resumed.pl.q)
 
 
-def test_checkpoint_of_another_scene_is_refused(tmp_path):
+def test_checkpoint_of_another_scene_is_refused(tmp_path, scene):
     a = scene(n=300).build()
     a.run(10)
     a.save_checkpoint(tmp_path / "a.npz")

@@ -104,8 +104,10 @@ def test_literal_grid_converges_to_closed_form():
     x, y = rng.uniform(0, 0.05, 400), rng.uniform(0, 0.1, 400)
     a = rng.uniform(0.5, 1.5, 400) * D
     exact = indices.literal_gradient_vector(x, y, a, BOX)
-    np.testing.assert_allclose(exact, [np.sum(a) * (0.1 - np.average(y, weights=a)),
-                                       np.sum(a) * (0.05 - np.average(x, weights=a))], rtol=1e-13)
+    # the field turned by 180 deg in the box, (x, y) -> (L_x - x, L_y - y), adds up with the
+    # original to the total broken area times the box's (L_y, L_x)
+    turned = indices.literal_gradient_vector(0.05 - x, 0.1 - y, a, BOX)
+    np.testing.assert_allclose(exact + turned, [np.sum(a) * 0.1, np.sum(a) * 0.05], rtol=1e-13)
     errors = []
     for n in (25, 250, 1500):
         grid = indices.literal_gradient_vector_grid(*indices.cumulative_field(x, y, a, BOX, nx=n, ny=n))
@@ -131,9 +133,11 @@ def test_straight_crack_direction_and_fabric(angle):
     assert angle_diff(s["cluster_angle_deg"], angle) < 1.0
     assert angle_diff(s["crack_angle_deg"], angle) < 1.0
     assert s["cluster_anisotropy"] == pytest.approx(1.0, abs=1e-9)
-    u = s["direction"]
-    assert u[1] >= 0 and math.hypot(*u) == pytest.approx(1.0)
-    assert 0.0 <= s["cluster_angle_deg"] < 180.0
+    # breaks on one straight line: the axis is the trace itself, reported as its angle in
+    # [0, 180) and as its unit vector (cos, sin) of that angle (so that u_y >= 0)
+    th = math.radians(angle)
+    assert s["cluster_angle_deg"] == pytest.approx(angle, abs=1e-9)
+    assert s["direction"] == pytest.approx([math.cos(th), math.sin(th)], abs=1e-12)
     # micro-crack normals are perpendicular to the trace
     assert angle_diff(s["fabric_angle_deg"], angle + 90.0) < 1.0
     assert s["fabric_anisotropy"] == pytest.approx(2.0 / 3.0, rel=1e-6)
@@ -191,13 +195,14 @@ def test_rose_folds_opposite_normals():
 
 # ----- fracture_state ------------------------------------------------------------------------------
 def test_fracture_state_keys_and_json():
-    s = state_of(zigzag_crack(64.0, 0.03), bond_area=np.full(1000, D))
+    c = zigzag_crack(64.0, 0.03)
+    s = state_of(c, bond_area=np.full(1000, D))
     for key in ("fracture_degree", "fracture_degree_tensile", "fracture_degree_shear", "penetration",
                 "through_going", "direction", "crack_angle_deg", "cluster_angle_deg", "fabric_angle_deg",
                 "fabric_anisotropy", "literal_gradient_vector", "literal_direction", "n_breaks",
                 "largest_cluster_breaks"):
         assert key in s
-    assert s["fracture_degree"] == pytest.approx(s["n_breaks"] / 1000)
+    assert s["n_breaks"] == len(c.i) and s["fracture_degree"] == pytest.approx(len(c.i) / 1000)
     assert s["fracture_degree_shear"] == 0.0
     json.dumps(s, allow_nan=False)
 
