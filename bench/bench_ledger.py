@@ -1,5 +1,5 @@
-"""Energy-ledger residuals of the extreme scenes of tests/test_extremes.py and
-tests/test_dem_two_particle.py, printed as numbers (the tests only assert bounds).
+"""Energy-ledger residuals of the extreme scenes of tests/coupling/test_extremes.py and
+tests/dem/test_dem_two_particle.py, printed as numbers (the tests only assert bounds).
 
 - granular collapse (every bond broken, 90 grains under gravity in a box), frictionless
   and frictional (30 deg), at dt = 0.8, 0.4, 0.2 dt_crit: max |residual| / boundary work;

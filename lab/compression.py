@@ -330,7 +330,7 @@ def summarize(run, rows, p1, peak, pack, factors, box, strict=None) -> dict:
         **{k: strict["state"][k] for k in ("fracture_degree", "through_going", "band_angle_deg",
                                              "cluster_band_angle_deg", "cluster_angle_deg")}}
     # compared with Mohr-Coulomb: the strongest straight band (an X's covariance axis lies
-    # between its bands); beside it the direction, the largest cluster's covariance axis
+    # between its bands); beside it the crack direction, the largest cluster's covariance axis
     res["angle_to_mohr_coulomb_deg"] = _to_mohr_coulomb(res["band_angle_deg"], theta)
     res["direction_to_mohr_coulomb_deg"] = _to_mohr_coulomb(res["crack_angle_deg"], theta)
     return res
