@@ -51,6 +51,8 @@ _EXPORTS = {
     "ensemble": "brittle.lab.ensembles",
     "Specimen": "brittle.lab.specimens",
     "sweep": "brittle.sweep",
+    "write_json": "brittle.atomic",
+    "write_csv": "brittle.coupling.output",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

@@ -9,7 +9,7 @@ l_j = d r_j/(r_i + r_j) (they sum to d: a rigid rotation strains no bond).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -38,15 +38,16 @@ class Bonds:
     ratio_i: np.ndarray
     area: np.ndarray
     length: np.ndarray
-    kn: np.ndarray = field(default=None)
-    ks: np.ndarray = field(default=None)
-    us: np.ndarray = field(default=None)
-    state: np.ndarray = field(default=None)
-    sigma_t: np.ndarray = field(default=None)
-    cohesion: np.ndarray = field(default=None)
-    tan_phi: np.ndarray = field(default=None)
-    gf: np.ndarray = field(default=None)
-    w: np.ndarray = field(default=None)
+    # the rest defaults (None) to zeros, INTACT, infinite strengths, no friction
+    kn: np.ndarray | None = None
+    ks: np.ndarray | None = None
+    us: np.ndarray | None = None
+    state: np.ndarray | None = None
+    sigma_t: np.ndarray | None = None
+    cohesion: np.ndarray | None = None
+    tan_phi: np.ndarray | None = None
+    gf: np.ndarray | None = None
+    w: np.ndarray | None = None
 
     def __post_init__(self):
         m = len(self.i)

@@ -59,15 +59,11 @@ def main(particles: int = 6000, *, width: float = 0.1, height: float = 0.1, pres
         "fe_elements": int(ref.summary()["specimen_elements"]),
     }
     if out is not None:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "calibration.json").write_text(json.dumps(res, indent=1))
+        bt.write_json(Path(out) / "calibration.json", res)
     return res
 
 
 if __name__ == "__main__":
     folder = Path(sys.argv[1] if len(sys.argv) > 1 else f"results/examples/{NAME}")
-    result = main(out=folder)
-    for key, value in result.items():
-        print(f"{key:24s} {value:.6g}" if isinstance(value, float) else f"{key:24s} {value}")
-    print(f"written: {folder / 'calibration.json'}")
+    print(json.dumps(main(out=folder), indent=1))
+    print(f"written under {folder}", file=sys.stderr)

@@ -43,15 +43,11 @@ def main(particles: int = 3000, *, confinements=(0.0, 4e6), strain_rate: float =
            "bond_friction_angle_deg": material.friction_angle, "bond_cohesion": material.cohesion,
            "wall_time": sum(r["wall_time"] for r in runs)}
     if out is not None:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "mohr_coulomb.json").write_text(json.dumps(res, indent=1))
+        bt.write_json(Path(out) / "mohr_coulomb.json", res)
     return res
 
 
 if __name__ == "__main__":
     folder = Path(sys.argv[1] if len(sys.argv) > 1 else f"results/examples/{NAME}")
-    result = main(out=folder, progress=True)
-    for key, value in result.items():
-        print(f"{key:26s} {value:.6g}" if isinstance(value, float) else f"{key:26s} {value}")
-    print(f"written: {folder / 'mohr_coulomb.json'}")
+    print(json.dumps(main(out=folder, progress=True), indent=1))
+    print(f"written under {folder}", file=sys.stderr)

@@ -92,16 +92,12 @@ def main(radius: float = 0.02, *, model: str = "softening", gf: float = 50.0, ve
            "ledger_residual": e["residual_fraction"]}
     if out is not None:
         out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "notched_tension.json").write_text(json.dumps(res, indent=1))
-        np.savetxt(out / "curve.csv", np.column_stack([opening, force]), delimiter=",",
-                   header="opening_m,force_N_per_m", comments="")
+        bt.write_json(out / "notched_tension.json", res)
+        bt.write_csv(out / "curve.csv", {"opening_m": opening, "force_N_per_m": force})
     return res
 
 
 if __name__ == "__main__":
     folder = Path(sys.argv[1] if len(sys.argv) > 1 else f"results/examples/{NAME}")
-    result = main(out=folder)
-    for key, value in result.items():
-        print(f"{key:24s} {value:.6g}" if isinstance(value, float) else f"{key:24s} {value}")
-    print(f"written under {folder}")
+    print(json.dumps(main(out=folder), indent=1))
+    print(f"written under {folder}", file=sys.stderr)

@@ -90,11 +90,9 @@ def main(particles: int = 2000, *, pressure: float = 1e6, seed: int = 1, tol: fl
            "reaction_bottom": run.reaction_bottom(), "applied_force": static["applied_force"],
            "boundary_work": e["boundary_work"], "damping_dissipation": e["damping_dissipation"],
            "ledger_residual": e["residual_fraction"]}
-    (out / "scene_file.json").write_text(json.dumps(res, indent=1))
+    bt.write_json(out / "scene_file.json", res)
     return res
 
 
 if __name__ == "__main__":
-    result = main(out=sys.argv[1] if len(sys.argv) > 1 else None)
-    for key, value in result.items():
-        print(f"{key:24s} {value:.6g}" if isinstance(value, float) else f"{key:24s} {value}")
+    print(json.dumps(main(out=sys.argv[1] if len(sys.argv) > 1 else None), indent=1))

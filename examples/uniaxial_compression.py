@@ -18,6 +18,7 @@ OUT, default results/examples/uniaxial_compression):
 """
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -42,7 +43,5 @@ def main(particles: int = 4000, *, strain_rate: float = 0.1, seed: int = 1, mate
 
 if __name__ == "__main__":
     folder = Path(sys.argv[1] if len(sys.argv) > 1 else f"results/examples/{NAME}")
-    result = main(out=folder, progress=True)
-    for key, value in result.items():
-        print(f"{key:24s} {value:.6g}" if isinstance(value, float) else f"{key:24s} {value}")
-    print(f"written under {folder}")
+    print(json.dumps(main(out=folder, progress=True), indent=1))
+    print(f"written under {folder}", file=sys.stderr)

@@ -149,4 +149,4 @@ def test_the_command_runs_at_the_default_size_and_writes_under_the_folder_given(
     printed = capsys.readouterr().out
     assert all((out / f).is_file() for f in written)
     data = json.loads((out / result).read_text())
-    assert data["particles"] > 1000 and f"particles                {data['particles']}" in printed
+    assert data["particles"] > 1000 and json.loads(printed)["particles"] == data["particles"]
