@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import math
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
@@ -67,3 +69,23 @@ def choice(name: str, value, allowed) -> str:
     if value not in allowed:
         raise InputError(f"{name}={value!r} is not one of {', '.join(map(repr, allowed))}")
     return value
+
+
+def writable_folder(name: str, path) -> Path:
+    """The folder `path`, created if it is not there; refused when a file stands in its
+    way or it cannot be written (checked by writing a probe file into it)."""
+    folder = Path(path)
+    for part in (folder, *folder.parents):
+        if part.exists():
+            if not part.is_dir():
+                raise InputError(f"{name}={str(path)!r}: {str(part)!r} is a file, not a folder; allowed: a folder "
+                                 "that exists or can be created")
+            break
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise InputError(f"{name}={str(path)!r}: cannot write there ({exc.strerror}); allowed: a writable "
+                         "folder") from None
+    return folder

@@ -5,21 +5,33 @@ also `ucs-report`) through cases.contract.command, which sets `func`, a callable
 the parsed arguments and returning a dict; with --json that dict is printed as the
 last line of stdout.
 
-Exit status: 0 done; 2 bad input (one line naming the parameter, its value and what is
-allowed); 3 a sweep could not finish (a run failed, or its dask scheduler is unreachable
-or gone: the runs already finished are kept under the output folder, and the same
-command resumes from them).
+Every failure ends in one line on stderr (the traceback with --debug) and an exit status:
+0 done; 1 an internal error (a bug: please report it with the --debug traceback); 2 bad
+input (the line names the parameter, its value and what is allowed; also a file that is
+missing, a folder, unreadable or not text, an output folder that cannot be written, a
+load that drives a mechanism); 3 a sweep could not finish (a run failed, or its dask
+scheduler is unreachable or gone: the runs already finished are kept under the output
+folder, and the same command resumes from them); 4 a run went unstable (the watchdog's
+diagnosis, or a relaxation that did not converge); 5 the machine (disk full, I/O error);
+130 interrupted (Ctrl-C).
 """
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import json
 import sys
 import time
 
+from brittle import checks
 from brittle.checks import InputError
+from brittle.dem.simulation import SimulationError
+from brittle.dem.static import MechanismError
 from brittle.sweep import SweepError
+
+INTERNAL, BAD_INPUT, SWEEP_FAILED, UNSTABLE, SYSTEM, INTERRUPTED = 1, 2, 3, 4, 5, 130
+SYSTEM_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EROFS, errno.ENOMEM}
 
 # subcommand name -> module under cases/ that implements it
 SUBCOMMANDS = {
@@ -44,17 +56,39 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _failure(exc: BaseException) -> tuple[int, str]:
+    """The exit status and the one line for an error a run ended with (module docstring)."""
+    if isinstance(exc, KeyboardInterrupt):
+        return INTERRUPTED, "interrupted (the files written so far are complete; nothing is half-written)"
+    if isinstance(exc, (InputError, MechanismError)):
+        return BAD_INPUT, str(exc)
+    if isinstance(exc, UnicodeDecodeError):
+        return BAD_INPUT, f"cannot read a file as UTF-8 text ({exc.reason} at byte {exc.start}); allowed: a text file"
+    if isinstance(exc, OSError):
+        where = f": {exc.filename}" if exc.filename else ""
+        if exc.errno in SYSTEM_ERRNOS:  # the machine, not the request
+            return SYSTEM, f"{exc.strerror or exc}{where}"
+        return BAD_INPUT, f"{exc.strerror or exc}{where}"
+    if isinstance(exc, SweepError):
+        return SWEEP_FAILED, str(exc)
+    if isinstance(exc, SimulationError):
+        return UNSTABLE, str(exc)
+    return INTERNAL, f"internal error, {type(exc).__name__}: {exc} (run again with --debug for the traceback)"
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     t0 = time.perf_counter()
     try:
+        if args.out:
+            checks.writable_folder("out", args.out)
         result = args.func(args)
-    except InputError as exc:
-        print(f"brittle {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except SweepError as exc:  # a run of a sweep failed, or its scheduler is unreachable or gone
-        print(f"brittle {args.command}: error: {exc}", file=sys.stderr)
-        return 3
+    except (Exception, KeyboardInterrupt) as exc:
+        if getattr(args, "debug", False):
+            raise
+        status, line = _failure(exc)
+        print(f"brittle {args.command}: error: {line}", file=sys.stderr)
+        return status
     result.setdefault("wall_time", time.perf_counter() - t0)
     if getattr(args, "json", False):
         print(json.dumps(result, sort_keys=True))

@@ -1,8 +1,9 @@
 """The command contract every `brittle` subcommand shares.
 
 Each subcommand is registered by `command(sub, name, ...)`, which adds the shared
-options: --out (its output folder, default results/<name>), --json (print the result as
-one JSON object on the last line of stdout) and, for commands that run several
+options: --out (its output folder, default results/<name>; checked writable before any
+work), --json (print the result as one JSON object on the last line of stdout), --debug
+(a traceback with an error's one line) and, for commands that run several
 independent runs, --workers (local processes, default: the cores this process may use)
 and --scheduler (a dask.distributed scheduler address instead). The subcommand's `func`
 takes the parsed arguments and returns a dict (cases.cli prints it with --json).
@@ -19,6 +20,7 @@ def _options(out: str, sweep: bool) -> argparse.ArgumentParser:
     g = p.add_argument_group("shared options")
     g.add_argument("--out", default=out, help="output folder (default %(default)s)")
     g.add_argument("--json", action="store_true", help="print the result as one JSON line on stdout")
+    g.add_argument("--debug", action="store_true", help="on an error, show the Python traceback too")
     if sweep:
         g.add_argument("--workers", type=int, default=default_workers(),
                        help="local worker processes for the independent runs (default: the cores this process "

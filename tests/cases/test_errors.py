@@ -1,0 +1,86 @@
+"""Failures a user can cause end in one line and a documented exit status, never a
+traceback (which --debug shows); the output folder is checked before any work."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from brittle.cases import cli
+from brittle.dem.simulation import SimulationError
+
+BIN = Path(sys.executable).parent
+
+
+def setup_file(tmp_path: Path) -> Path:
+    f = tmp_path / "a_file"
+    f.write_text("not a folder\n")
+    return f
+
+
+# (arguments with {tmp} for the test's folder, exit status, words the one line must hold)
+CASES = [
+    (["ucs", "--out", "{tmp}/a_file/sub"], 2, ["out=", "is a file, not a folder"]),
+    (["reference", "--out", "{tmp}/a_file"], 2, ["out=", "is a file, not a folder"]),
+    (["bench", "--particles", "1000", "--out", "{tmp}/a_file/x/y"], 2, ["is a file, not a folder"]),
+    (["run", "{tmp}", "--out", "{tmp}/out"], 2, ["Is a directory"]),
+    (["run", "{tmp}/missing.toml", "--out", "{tmp}/out"], 2, ["missing.toml"]),
+    (["run", "{tmp}/latin1.toml", "--out", "{tmp}/out"], 2, ["UTF-8"]),
+    (["gf", "--out", "{tmp}/gf"], 2, ["--experiment", "--synthetic-gf"]),
+    (["ucs", "--seeds", "1", "2", "--scheduler", "tcp://127.0.0.1:9", "--out", "{tmp}/u"], 3, ["tcp://127.0.0.1:9"]),
+]
+
+
+@pytest.mark.parametrize("argv, status, words", CASES, ids=[" ".join(c[0][:2]) for c in CASES])
+def test_a_failure_is_one_line_and_its_status(argv, status, words, tmp_path, capsys):
+    setup_file(tmp_path)
+    (tmp_path / "latin1.toml").write_bytes("[packing]\nfile = \"caf\xe9.csv\"\n".encode("latin-1"))
+    args = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    assert cli.main(args) == status
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"brittle {args[0]}: error: "), err
+    for w in words:
+        assert w in err[0]
+
+
+def test_the_output_folder_is_checked_before_any_work(tmp_path, monkeypatch, capsys):
+    """A command whose --out is unusable never starts its computation."""
+    import brittle.cases.calibrate as calibrate
+
+    started = []
+    monkeypatch.setattr(calibrate, "run_study", lambda *a, **k: started.append(1))
+    f = setup_file(tmp_path)
+    assert cli.main(["calibrate", "--out", str(f / "cal")]) == 2
+    assert not started and "is a file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("exc, status", [(SimulationError("unstable at step 7"), 4), (RuntimeError("a bug"), 1),
+                                         (OSError(28, "No space left on device", "out/x.csv"), 5),
+                                         (KeyboardInterrupt(), 130)])
+def test_every_kind_of_failure_has_its_status_and_debug_shows_the_traceback(exc, status, tmp_path, monkeypatch,
+                                                                          capsys):
+    import brittle.cases.reference as reference
+
+    def fail(args):
+        raise exc
+
+    monkeypatch.setattr(reference, "run", fail)
+    argv = ["reference", "--out", str(tmp_path / "r")]
+    assert cli.main(argv) == status
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("brittle reference: error: ")
+    with pytest.raises(type(exc)):
+        cli.main([*argv, "--debug"])
+
+
+def test_ctrl_c_ends_a_run_with_130_and_no_traceback(tmp_path):
+    proc = subprocess.Popen([str(BIN / "brittle"), "ucs", "--particles", "2000", "--out", str(tmp_path / "u")],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)
+    os.kill(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130
+    assert "interrupted" in err and "Traceback" not in err
