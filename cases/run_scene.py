@@ -3,12 +3,13 @@
 [run] mode = static (one sparse solve), relax (dynamic relaxation to tol) or dynamic
 (steps explicit steps, the ledger recorded every record_every steps, VTK frames,
 checkpoints every --checkpoint-every records and at the end, --resume from one). A
-checkpoint C.npz has its history beside it (C.json: the ledger rows and VTK frames so
-far), so that a resumed run's energy.csv and .pvd carry on from the whole run.
+checkpoint is one atomic file: the state, the scene's fingerprint (a checkpoint of
+another scene is refused, naming what differs; run-only settings such as steps may
+change) and the history (ledger rows, VTK frames), so that a resumed run's energy.csv and
+.pvd carry on from the whole run (its frames only where it writes into the same folder).
 """
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -33,23 +34,31 @@ def _plain(d):
     return {k: v for k, v in d.items() if not isinstance(v, np.ndarray)}
 
 
-def _checkpoint(sim, path: Path, rows, series):
-    sim.save_checkpoint(path)
-    write_json(path.with_suffix(".json"), {"rows": rows, "frames": series.frames})
+def _checkpoint(sim, path: Path, rows, series, out: Path):
+    """The run's state and its history (ledger rows, VTK frames, the folder they are in) as
+    one atomic file."""
+    sim.save_checkpoint(path, {"rows": rows, "frames": series.frames, "out": str(out.resolve())})
 
 
-def _history(path: Path, step: int, series) -> list:
-    """The ledger rows up to `step` and the VTK frames of the run a checkpoint continues."""
-    side = path.with_suffix(".json")
-    if not side.exists():
-        print(f"run: no {side.name} beside the checkpoint: energy.csv and the .pvd start at the resume",
-              file=sys.stderr)
+def _history(history, step: int, series, out: Path) -> list:
+    """The ledger rows up to `step` and, when the run writes into the same folder, the VTK
+    frames of the run a checkpoint continues."""
+    if not history:
+        print("run: the checkpoint has no history: energy.csv and the .pvd start at the resume", file=sys.stderr)
         return []
-    with open(side) as f:
-        h = json.load(f)
-    rows = [r for r in h["rows"] if r["step"] <= step]
-    series.frames = {k: [tuple(x) for x in v][:len(rows)] for k, v in h["frames"].items()}
+    rows = [r for r in history["rows"] if r["step"] <= step]
+    if history["out"] == str(out.resolve()):
+        series.frames = {k: [tuple(x) for x in v][:len(rows)] for k, v in history["frames"].items()}
+    else:  # the earlier frames are in another folder: never mix the two series
+        print(f"run: the checkpoint's frames are in {history['out']}; the .pvd here starts at the resume",
+              file=sys.stderr)
     return rows
+
+
+def _clean_stale(out: Path) -> None:
+    """Remove temporary files an interrupted write left behind (brittle.atomic)."""
+    for tmp in out.glob(".*.npz"):
+        tmp.unlink(missing_ok=True)
 
 
 def run(args) -> dict:
@@ -68,9 +77,9 @@ def run(args) -> dict:
     else:
         series = VtkSeries(out / "vtk")
         rows, k = [], 0
+        _clean_stale(out)
         if args.resume:
-            sim.load_checkpoint(args.resume)
-            rows = _history(Path(args.resume), sim.dem.step_count, series)
+            rows = _history(sim.load_checkpoint(args.resume), sim.dem.step_count, series, out)
         steps, every = cfg.get("steps", 10_000), cfg.get("record_every", 1000)
         with tqdm(total=steps, initial=min(sim.dem.step_count, steps), desc="run", unit="step", file=sys.stderr,
                   mininterval=2.0) as bar:
@@ -82,9 +91,9 @@ def run(args) -> dict:
                 series.write(sim)
                 k += 1
                 if every_ck and k % every_ck == 0:
-                    _checkpoint(sim, out / "checkpoint.npz", rows, series)
+                    _checkpoint(sim, out / "checkpoint.npz", rows, series, out)
         if every_ck:
-            _checkpoint(sim, out / "checkpoint.npz", rows, series)
+            _checkpoint(sim, out / "checkpoint.npz", rows, series, out)
         if rows:
             keys = ["step", "time", *sim.energy()]  # the ledger's order (a resumed history is key-sorted)
             write_csv(out / "energy.csv", {key: [r[key] for r in rows] for key in keys})

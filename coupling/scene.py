@@ -14,6 +14,10 @@ dem.protocol. The loadings are in coupling.loading.
 """
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,6 +39,7 @@ from brittle.dem.material import Material
 from brittle.dem.packing import Packing
 from brittle.dem.protocol import RunProtocol
 from brittle.dem.simulation import LEDGER_KEYS, Simulation, balance, boundary_dofs, force_ratio, relax
+from brittle.sweep import code_digest
 
 
 @dataclass
@@ -74,6 +79,16 @@ class Scene:
 
     def build(self) -> CoupledRun:
         return CoupledRun(self)
+
+
+def _differences(a, b, where="") -> list[str]:
+    """The keys at which two fingerprints differ, as 'key old -> new'."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return [d for k in sorted(set(a) | set(b)) for d in _differences(a.get(k), b.get(k), f"{where}{k}.")]
+    if a != b:
+        name = where.rstrip(".")
+        return ["the code differs (another version of brittle)" if name == "code" else f"{name} {a!r} -> {b!r}"]
+    return []
 
 
 def calibration_scene(packing: Packing, **kw) -> Scene:
@@ -335,8 +350,31 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
     # ----- checkpoints --------------------------------------------------------
     PLATEN_STATE = ("q", "v", "f", "fr", "vpres", "fb_prev", "dx_prev", "ledger", "diag")
 
-    def save_checkpoint(self, path) -> Path:
-        """All evolving state (particles, bonds, contacts, breaks, platens, interface) to an
+    def fingerprint(self) -> dict:
+        """Everything that defines this run's scene, as JSON-able values (arrays by digest):
+        the material, packing, bonds, platens, interface, loading, damping and step
+        settings, and the code (brittle.sweep.code_digest). A checkpoint carries it."""
+        sc = self.scene
+
+        def plain(v):
+            if isinstance(v, np.ndarray):
+                return "sha256:" + hashlib.sha256(np.ascontiguousarray(v).tobytes()).hexdigest()[:16]
+            if dataclasses.is_dataclass(v):
+                return {"type": type(v).__name__, **{k: plain(x) for k, x in dataclasses.asdict(v).items()}}
+            if isinstance(v, (list, tuple)):
+                return [plain(x) for x in v]
+            return v
+
+        p = sc.packing
+        fp = {f.name: plain(getattr(sc, f.name)) for f in dataclasses.fields(sc) if f.name != "packing"}
+        fp["packing"] = {"n": int(p.n), "width": float(p.width), "height": float(p.height),
+                         "discs": plain(np.concatenate([p.x, p.y, p.r]))}
+        fp["code"] = code_digest()
+        return json.loads(json.dumps(fp, default=str))
+
+    def save_checkpoint(self, path, history: dict | None = None) -> Path:
+        """All evolving state (particles, bonds, contacts, breaks, platens, interface), the
+        scene's fingerprint and a caller's `history` (JSON-able: records, frames) to one
         .npz written atomically; load_checkpoint() on a run built from the same Scene
         continues bit for bit (the kernels are serial)."""
         d = {f"dem_{k}": v for k, v in self.dem.state().items()}
@@ -345,13 +383,30 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
             d.update({f"platen_{k}": getattr(self.pl, k) for k in self.PLATEN_STATE})
             d.update({f"iface_{k}": v for k, v in self.iface.items()})
             d["platen_load_prev"] = self._platen_load_prev
+        d["fingerprint"] = np.array(json.dumps(self.fingerprint(), sort_keys=True))
+        d["history"] = np.array(json.dumps(history))
         with atomic_path(path, suffix=".npz") as tmp:
             np.savez(tmp, **d)
         return Path(path)
 
-    def load_checkpoint(self, path) -> None:
-        with np.load(path) as z:
-            d = {k: z[k] for k in z.files}
+    def load_checkpoint(self, path) -> dict | None:
+        """Continue from a checkpoint of this scene; returns the history saved with it. A
+        checkpoint of another scene (or code) is refused, naming what differs."""
+        try:
+            with np.load(path) as z:
+                d = {k: z[k] for k in z.files}
+        except FileNotFoundError:
+            raise checks.InputError(f"checkpoint {str(path)!r} does not exist") from None
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise checks.InputError(f"checkpoint {str(path)!r} is not a brittle checkpoint "
+                                    f"(unreadable: {exc})") from None
+        if "fingerprint" not in d:
+            raise checks.InputError(f"checkpoint {str(path)!r} carries no scene fingerprint: it was written by another "
+                                    "version of brittle")
+        differ = _differences(json.loads(str(d["fingerprint"])), self.fingerprint())
+        if differ:
+            raise checks.InputError(f"checkpoint {str(path)!r} belongs to another scene: " + "; ".join(differ[:8])
+                                    + ("; ..." if len(differ) > 8 else "") + " (checkpoint -> this run)")
         self.dem.load_state({k[4:]: v for k, v in d.items() if k.startswith("dem_")})
         self.iout[:] = d["iout"]
         if self.pl is not None:
@@ -360,6 +415,7 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
             self.iface = {k[6:]: v for k, v in d.items() if k.startswith("iface_")}
             self._platen_load_prev = d["platen_load_prev"]
             self._qs_solver = None
+        return json.loads(str(d["history"]))
 
     # ----- results ------------------------------------------------------------
     def energy(self) -> dict:

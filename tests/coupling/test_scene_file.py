@@ -85,20 +85,50 @@ def test_cli_reports_bad_scene_as_error(tmp_path, capsys, write_file):
     assert "[material] E=-1.0 is outside" in capsys.readouterr().err
 
 
-def test_resumed_run_carries_on_its_history(tmp_path, write_file):
-    """--resume: energy.csv and the VTK index of a run resumed from a checkpoint are those
-    of the whole run (the checkpoint's history sits beside it), bit for bit."""
+def test_resumed_run_carries_on_its_history(tmp_path, write_file, capsys):
+    """--resume: energy.csv of a run resumed from a checkpoint is that of the whole run, bit
+    for bit (the history is in the checkpoint); its VTK index carries on the earlier frames
+    where it writes into the checkpoint's folder, and never lists another folder's."""
     dyn = GOOD.replace('mode = "static"', 'mode = "dynamic"\nrecord_every = 50\nsteps = {steps}')
     whole, first, rest = tmp_path / "whole", tmp_path / "first", tmp_path / "rest"
     assert main(["run", str(write_file(dyn.format(steps=200), "a.toml")), "--out", str(whole)]) == 0
     assert main(["run", str(write_file(dyn.format(steps=100), "b.toml")), "--out", str(first),
                  "--checkpoint-every", "1"]) == 0
+    assert sorted(f.name for f in first.iterdir() if f.is_file()) == ["checkpoint.npz", "energy.csv", "run.json"]
     assert main(["run", str(tmp_path / "a.toml"), "--out", str(rest), "--resume",
                  str(first / "checkpoint.npz")]) == 0
     assert (rest / "energy.csv").read_text() == (whole / "energy.csv").read_text()
     assert (rest / "energy.csv").read_text().count("\n") == 1 + 4
-    assert (rest / "vtk" / "particles.pvd").read_text().count("<DataSet") == 4
+    assert (rest / "vtk" / "particles.pvd").read_text().count("<DataSet") == 2  # its own frames only
+    assert "frames are in" in capsys.readouterr().err
+    assert main(["run", str(tmp_path / "a.toml"), "--out", str(first), "--resume",
+                 str(first / "checkpoint.npz")]) == 0
+    assert (first / "energy.csv").read_text() == (whole / "energy.csv").read_text()
+    assert (first / "vtk" / "particles.pvd").read_text().count("<DataSet") == 4
     assert main(["run", str(tmp_path / "a.toml"), "--out", str(rest), "--checkpoint-every", "-1"]) == 2
+
+
+def test_a_checkpoint_resumes_only_into_its_own_scene(tmp_path, write_file, capsys):
+    """A checkpoint written with E = 30 GPa is refused by a scene with E = 40 GPa, naming
+    the difference; more steps (a run-only setting) are allowed; a corrupt checkpoint and
+    a stale temporary file of an interrupted write are handled."""
+    dyn = GOOD.replace('mode = "static"', 'mode = "dynamic"\nrecord_every = 50\nsteps = {steps}')
+    first = tmp_path / "first"
+    assert main(["run", str(write_file(dyn.format(steps=100), "a.toml")), "--out", str(first),
+                 "--checkpoint-every", "1"]) == 0
+    ck = first / "checkpoint.npz"
+    other = write_file(dyn.format(steps=200).replace("E = 30e9", "E = 40e9"), "b.toml")
+    assert main(["run", str(other), "--out", str(tmp_path / "b"), "--resume", str(ck)]) == 2
+    err = capsys.readouterr().err
+    assert "belongs to another scene" in err and "material.E 30000000000.0 -> 40000000000.0" in err
+    (first / ".checkpoint.npz.abc123.npz").write_bytes(b"half a file")  # an interrupted write
+    assert main(["run", str(write_file(dyn.format(steps=150), "c.toml")), "--out", str(first), "--resume",
+                 str(ck), "--checkpoint-every", "1"]) == 0
+    assert not list(first.glob(".*.npz"))
+    broken = tmp_path / "broken.npz"
+    broken.write_bytes(ck.read_bytes()[:200])
+    assert main(["run", str(tmp_path / "c.toml"), "--out", str(tmp_path / "d"), "--resume", str(broken)]) == 2
+    assert "is not a brittle checkpoint" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("edit, message", [
