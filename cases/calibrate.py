@@ -24,6 +24,7 @@ from brittle.calibration.conditions import CONDITIONS, parse_conditions, sweep_s
 from brittle.calibration.energy import INTERFACES, ReferenceCache
 from brittle.calibration.study import Options, run_study
 from brittle.cases.contract import command
+from brittle.fem.mesh import check_elements
 from brittle.fem.reference import DEFAULT_ELEMENTS
 from brittle.sweep import executor
 
@@ -175,7 +176,7 @@ def run(args) -> dict:
     t0 = time.perf_counter()
     conditions = parse_conditions(args.conditions)
     nu = checks.in_range("two_parameter_nu", args.two_parameter_nu, 0.0, 0.5, hi_open=True)
-    options = Options(interface=args.interface, elements=checks.positive_int("elements", args.elements),
+    options = Options(interface=args.interface, elements=check_elements(args.elements),
                       two_parameter_nu=nu or None,
                       relax_runs=checks.positive_int("relax_check", args.relax_check, minimum=0))
     out = Path(args.out)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from brittle.atomic import write_json, write_mesh
 from brittle.cases.contract import command
+from brittle.fem.mesh import check_elements
 from brittle.fem.reference import DEFAULT_ELEMENTS, INTERFACES, solve_reference
 
 
@@ -33,6 +34,7 @@ def add_parser(subparsers):
 
 def run(args) -> dict:
     start = time.perf_counter()
+    check_elements(args.elements)
 
     def progress(message):
         print(f"[reference {time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr, flush=True)

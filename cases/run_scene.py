@@ -21,6 +21,7 @@ from brittle.atomic import write_json
 from brittle.cases.contract import command
 from brittle.coupling.output import VtkSeries, write_csv
 from brittle.coupling.scene_file import scene_from_file
+from brittle.dem.simulation import SimulationError
 
 
 def add_parser(sub):
@@ -61,12 +62,21 @@ def _clean_stale(out: Path) -> None:
         tmp.unlink(missing_ok=True)
 
 
+def _write_records(out: Path, rows, sim) -> None:
+    if rows:
+        keys = ["step", "time", *sim.energy()]  # the ledger's order (a resumed history is key-sorted)
+        write_csv(out / "energy.csv", {key: [r[key] for r in rows] for key in keys})
+
+
 def run(args) -> dict:
     every_ck = checks.positive_int("checkpoint_every", args.checkpoint_every, minimum=0)
     scene, cfg = scene_from_file(args.scene)
+    mode = cfg.get("mode", "static")
+    if mode != "dynamic" and (every_ck or args.resume):
+        used = "--checkpoint-every" if every_ck else "--resume"
+        raise checks.InputError(f"{used} applies to [run] mode = \"dynamic\" only; this scene's mode is {mode!r}")
     out = Path(args.out)
     sim = scene.build()
-    mode = cfg.get("mode", "static")
     res = {"scene": str(args.scene), "mode": mode, "particles": sim.dem.n, "bonds": sim.dem.bonds.n,
            "dt": sim.dt, "dt_crit": sim.dt_crit}
     if mode == "static":
@@ -81,22 +91,26 @@ def run(args) -> dict:
         if args.resume:
             rows = _history(sim.load_checkpoint(args.resume), sim.dem.step_count, series, out)
         steps, every = cfg.get("steps", 10_000), cfg.get("record_every", 1000)
-        with tqdm(total=steps, initial=min(sim.dem.step_count, steps), desc="run", unit="step", file=sys.stderr,
-                  mininterval=2.0) as bar:
-            while sim.dem.step_count < steps:
-                n = min(every, steps - sim.dem.step_count)
-                sim.run(n)
-                bar.update(n)
-                rows.append({"step": sim.dem.step_count, "time": sim.dem.time, **sim.energy()})
-                series.write(sim)
-                k += 1
-                if every_ck and k % every_ck == 0:
-                    _checkpoint(sim, out / "checkpoint.npz", rows, series, out)
+        try:
+            with tqdm(total=steps, initial=min(sim.dem.step_count, steps), desc="run", unit="step",
+                      file=sys.stderr, mininterval=2.0) as bar:
+                while sim.dem.step_count < steps:
+                    n = min(every, steps - sim.dem.step_count)
+                    sim.run(n)
+                    bar.update(n)
+                    rows.append({"step": sim.dem.step_count, "time": sim.dem.time, **sim.energy()})
+                    series.write(sim)
+                    k += 1
+                    if every_ck and k % every_ck == 0:
+                        _checkpoint(sim, out / "checkpoint.npz", rows, series, out)
+        except (SimulationError, KeyboardInterrupt) as exc:  # keep what the run recorded, marked as stopped
+            _write_records(out, rows, sim)
+            stop = str(exc) if isinstance(exc, SimulationError) else "interrupted"
+            write_json(out / "run.json", {**res, "stopped": stop, "steps": sim.dem.step_count})
+            raise
         if every_ck:
             _checkpoint(sim, out / "checkpoint.npz", rows, series, out)
-        if rows:
-            keys = ["step", "time", *sim.energy()]  # the ledger's order (a resumed history is key-sorted)
-            write_csv(out / "energy.csv", {key: [r[key] for r in rows] for key in keys})
+        _write_records(out, rows, sim)
         res.update(sim.energy(), steps=sim.dem.step_count, breaks=int(sim.dem.ev_count[0]))
     write_json(out / "run.json", res)
     return res

@@ -304,7 +304,8 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
             nsteps -= done
             rebuilds = sim.rebuilds
             totals = (sim.ledger[kr.KINETIC] + pl.ledger[kr.KINETIC], sim.ledger[kr.W_EXT] + pl.ledger[kr.W_EXT])
-            sim.after_chunk(done, self.dt, status, totals)  # raises on NOT_FINITE / BLOWUP with the diagnosis
+            driven = float(np.max(np.abs(pl.vpres), initial=0.0))  # the platens' prescribed speed
+            sim.after_chunk(done, self.dt, status, totals, driven)  # raises on NOT_FINITE / BLOWUP with the diagnosis
             if sim.rebuilds != rebuilds:
                 self.iface = self._interface_contacts(sim.skin, self.iface)
                 self._qs_solver = None

@@ -229,7 +229,8 @@ def sample_radii(n, mean=None, std=0.0, *, values=None, rmin=None, rmax=None, se
             f"radii: give exactly one of mean (with std), values, or rmin and rmax "
             f"(got mean={mean!r}, values={'given' if values is not None else None}, rmin={rmin!r}, rmax={rmax!r})"
         )
-    rng = np.random.default_rng(seed)
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(
+        positive_int("seed", seed, minimum=0))
     if values is not None:
         v = np.asarray(values, dtype=np.float64).ravel()
         if v.size != n:
@@ -448,7 +449,7 @@ def random_packing(
             f"radius={radius!r}, std={std!r}, radii={'given' if radii is not None else None}, rmin={rmin!r}, "
             f"rmax={rmax!r}: give exactly one of radius (with std), radii, or rmin and rmax"
         )
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(positive_int("seed", seed, minimum=0))
     r = sample_radii(n, radius, std, values=radii, rmin=rmin, rmax=rmax, seed=rng)
     if r.max() > 0.5 * min(width, height):
         raise InputError(

@@ -375,24 +375,28 @@ class Simulation(RunProtocol):
         """Stored plus kinetic energy now [J], velocities as set (the watchdog's base)."""
         return float(self.ledger[kr.U_BOND] + self.ledger[kr.U_CONTACT] + 0.5 * np.sum(self.m * self.v ** 2))
 
-    def after_chunk(self, done, dt, status, totals=None):
+    def after_chunk(self, done, dt, status, totals=None, driven=0.0):
         """Book a chunk of `done` steps of `dt` (step count, clock, the time of each break in
         it: the time at the start of its step), then act on the kernel status: diagnose a
-        blow-up (`totals`: the kinetic energy and boundary work the check used, where a
-        coupling adds its own), rebuild a stale contact list."""
+        blow-up (`totals`: the kinetic energy and boundary work the check used, `driven`:
+        the fastest prescribed speed, where a coupling adds its own), rebuild a stale
+        contact list."""
         k = int(self.ev_count[0])
         self.break_time[self._timed:k] = self.time + (self.ev_int[self._timed:k, 1] - self.step_count) * dt
         self._timed = k
         self.step_count += done
         self.time += done * dt
         if status in (kr.NOT_FINITE, kr.BLOWUP, kr.RUNAWAY):
-            raise SimulationError(self.diagnose(status, totals))
+            raise SimulationError(self.diagnose(status, totals, driven))
         if status == kr.REBUILD:  # a disc drifted drift_limit since the last search
             self.rebuild_contacts()
 
-    def diagnose(self, status=kr.NOT_FINITE, totals=None) -> str:
-        """Name the step, the fastest (or non-finite) particle and the likely cause (totals:
-        kinetic energy and boundary work of the blow-up check; default the particles')."""
+    def diagnose(self, status=kr.NOT_FINITE, totals=None, driven=0.0) -> str:
+        """Name the step, the fastest (or non-finite) particle and the likely cause, in this
+        order: an overlapping unbonded pair, a prescribed speed (the particles' or `driven`,
+        a coupling's) that moves a driven DOF more than the one-step limit, viscous damping
+        c with c dt > 2 (the damped update overshoots), the time step (totals: kinetic
+        energy and boundary work of the blow-up check; default the particles')."""
         kinetic, work = totals if totals is not None else (self.ledger[kr.KINETIC], self.ledger[kr.W_EXT])
         speed = np.hypot(self.v[0], self.v[1])
         bad = ~np.isfinite(speed) | ~np.isfinite(self.q[0]) | ~np.isfinite(self.q[1])
@@ -408,9 +412,17 @@ class Simulation(RunProtocol):
             qr = self.q_ref
             d = np.hypot(qr[0, c["j"]] - qr[0, c["i"]], qr[1, c["j"]] - qr[1, c["i"]])
             overlap = float(np.max((c["L0"] - d) / np.minimum(self.r[c["i"]], self.r[c["j"]]), initial=0.0))
+        drive = max(float(np.max(np.abs(self.vpres), initial=0.0)), abs(driven))
         if overlap > 0.5:
             cause = (f"an unbonded pair overlaps by {overlap:.2f} radii and is shot apart: separate the particles "
                      "or bond them (raise the gap tolerance)")
+        elif drive * self.dt > self.dx_limit:
+            cause = (f"the prescribed velocity {drive:.4g} m/s moves a driven body {drive * self.dt:.3g} m in one "
+                     f"step, more than {kr.RUNAWAY_FRACTION:g} x the smallest radius ({self.dx_limit:.3g} m): "
+                     f"lower the loading velocity below {self.dx_limit / self.dt:.3g} m/s")
+        elif self.viscous_damping * self.dt > 2.0:
+            cause = (f"viscous damping {self.viscous_damping:.4g} 1/s: c dt = {self.viscous_damping * self.dt:.3g} "
+                     f"> 2, so the damped update overshoots; lower it below {2.0 / self.dt:.3g} 1/s")
         elif self.dt > 0.9 * self.damped_dt_crit:
             cause = (f"dt = {self.dt:.4g} s is {self.dt / self.damped_dt_crit:.2f} x the critical "
                      f"{self.damped_dt_crit:.4g} s: lower the safety factor")

@@ -29,6 +29,14 @@ MAX_TARGET = 5_000_000
 _TRIANGLE, _LINE = 2, 1  # gmsh element type codes (3-node triangle, 2-node line)
 
 
+def check_elements(target) -> int:
+    """An element-count target, refused outside [MIN_TARGET, MAX_TARGET] (callers check it
+    before any work)."""
+    if isinstance(target, bool) or not isinstance(target, (int, float, np.integer)) or int(target) != target:
+        raise InputError(f"elements={target!r} must be an integer")
+    return int(in_range("elements", target, MIN_TARGET, MAX_TARGET))
+
+
 @dataclass(frozen=True)
 class Layer:
     """A full-width rectangle [0, width] x [y0, y1] named `name` (a region)."""
@@ -199,9 +207,7 @@ def mesh_to_target(width: float, layers, target: int, region: str, rtol: float =
     names = [layer.name for layer in layers]
     if region not in names:
         raise InputError(f"region={region!r} is not one of {', '.join(map(repr, names))}")
-    if isinstance(target, bool) or not isinstance(target, (int, float, np.integer)) or int(target) != target:
-        raise InputError(f"elements={target!r} must be an integer")
-    target = int(in_range("elements", target, MIN_TARGET, MAX_TARGET))
+    target = check_elements(target)
     rtol = in_range("rtol", rtol, 0.0, 1.0, lo_open=True)
     layer = layers[names.index(region)]
     area = width * (layer.y1 - layer.y0)

@@ -1,5 +1,6 @@
 """Failures a user can cause end in one line and a documented exit status, never a
 traceback (which --debug shows); the output folder is checked before any work."""
+import json
 import os
 import signal
 import subprocess
@@ -31,19 +32,74 @@ CASES = [
     (["run", "{tmp}/latin1.toml", "--out", "{tmp}/out"], 2, ["UTF-8"]),
     (["gf", "--out", "{tmp}/gf"], 2, ["--experiment", "--synthetic-gf"]),
     (["ucs", "--seeds", "1", "2", "--scheduler", "tcp://127.0.0.1:9", "--out", "{tmp}/u"], 3, ["tcp://127.0.0.1:9"]),
+    (["calibrate", "--elements", "5", "--out", "{tmp}/c"], 2, ["elements=5", "[200, "]),
+    (["reference", "--elements", "5", "--out", "{tmp}/r"], 2, ["elements=5", "[200, "]),
+    (["ucs", "--seed", "-1", "--particles", "300", "--out", "{tmp}/u"], 2, ["seed=-1", ">= 0"]),
+    (["run", "{tmp}/static.toml", "--checkpoint-every", "2", "--out", "{tmp}/s"], 2,
+     ["--checkpoint-every applies to [run] mode = \"dynamic\" only"]),
+    (["run", "{tmp}/fast.toml", "--out", "{tmp}/f"], 4,
+     ["prescribed velocity 1e+04 m/s", "lower the loading velocity"]),
+    (["run", "{tmp}/viscous.toml", "--out", "{tmp}/v"], 4, ["viscous damping 1e+08 1/s", "> 2"]),
 ]
+
+SCENE = """
+[packing]
+generator = "random"
+n = 300
+width = 0.02
+height = 0.02
+radius = 0.55e-3
+seed = 2
+[material]
+E = 30e9
+[platens]
+model = "rigid"
+[loading]
+type = "{load}"
+value = {value}
+[run]
+mode = "{mode}"
+steps = 2000
+record_every = 50
+{extra}
+"""
+
+
+def scenes(tmp_path: Path) -> None:
+    """A static scene, one driven too fast and one damped too hard (both dynamic)."""
+    for name, load, value, mode, extra in (("static", "pressure", 1e6, "static", ""),
+                                          ("fast", "velocity", -1e4, "dynamic", ""),
+                                          ("viscous", "pressure", 1e6, "dynamic", "viscous_damping = 1e8")):
+        every = 2 if name == "viscous" else 50  # records before the blow-up
+        body = SCENE.format(load=load, value=value, mode=mode, extra=extra).replace("record_every = 50",
+                                                                                   f"record_every = {every}")
+        if mode == "static":
+            body = body.replace("steps = 2000\nrecord_every = 50\n", "")
+        (tmp_path / f"{name}.toml").write_text(body)
 
 
 @pytest.mark.parametrize("argv, status, words", CASES, ids=[" ".join(c[0][:2]) for c in CASES])
 def test_a_failure_is_one_line_and_its_status(argv, status, words, tmp_path, capsys):
     setup_file(tmp_path)
+    scenes(tmp_path)
     (tmp_path / "latin1.toml").write_bytes("[packing]\nfile = \"caf\xe9.csv\"\n".encode("latin-1"))
     args = [a.replace("{tmp}", str(tmp_path)) for a in argv]
     assert cli.main(args) == status
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith(f"brittle {args[0]}: error: "), err
+    err = capsys.readouterr().err
+    line = err.strip().splitlines()[-1]  # after any progress bar: one line, no traceback
+    assert line.startswith(f"brittle {args[0]}: error: ") and "Traceback" not in err, err
     for w in words:
-        assert w in err[0]
+        assert w in line
+
+
+def test_a_stopped_run_keeps_its_records_marked_as_stopped(tmp_path, capsys):
+    scenes(tmp_path)
+    out = tmp_path / "v"
+    assert cli.main(["run", str(tmp_path / "viscous.toml"), "--out", str(out)]) == 4
+    rec = json.loads((out / "run.json").read_text())
+    assert rec["stopped"].startswith("unstable at step") and rec["steps"] > 0
+    rows = (out / "energy.csv").read_text().splitlines()
+    assert rows[0].startswith("step,time,") and len(rows) >= 2  # the records before the blow-up
 
 
 def test_the_output_folder_is_checked_before_any_work(tmp_path, monkeypatch, capsys):
