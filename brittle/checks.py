@@ -7,6 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
+# physical ranges of the quantities a user gives (SI): a value outside them is a unit
+# mistake (E = 30 meant as GPa) or beyond anything a rock test reaches; the Python API,
+# the command line and the scene files check the same table
+PHYSICAL = {"E": (1e6, 1e13, "Pa"), "rho": (1.0, 1e5, "kg/m^3"), "thickness": (1e-6, 100.0, "m"),
+            "fracture_energy": (0.0, 1e7, "J/m^2"), "pressure": (-1e10, 1e10, "Pa")}
+
 
 class InputError(ValueError):
     """Bad input: the message names the parameter, the value and the allowed range."""
@@ -89,3 +95,12 @@ def writable_folder(name: str, path) -> Path:
         raise InputError(f"{name}={str(path)!r}: cannot write there ({exc.strerror}); allowed: a writable "
                          "folder") from None
     return folder
+
+
+def physical(name: str, value, quantity: str | None = None) -> float:
+    """value (finite) within PHYSICAL[quantity or name], else refused naming the range in SI."""
+    lo, hi, unit = PHYSICAL[quantity or name]
+    v = finite(name, value)
+    if not lo <= v <= hi:
+        raise InputError(f"{name}={v!r} is outside the allowed range [{lo:g}, {hi:g}] {unit} (values are SI)")
+    return v

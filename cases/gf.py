@@ -124,7 +124,8 @@ def run(args) -> dict:
                        copies=checks.positive_int("copies", args.copies), double=not args.single_notch)
     velocity = checks.positive("velocity", args.velocity)
     common = dict(radius=checks.positive("radius", args.radius), model=args.bond_model, specimen=specimen)
-    synthetic = None if args.synthetic_gf is None else checks.positive("synthetic_gf", args.synthetic_gf)
+    synthetic = None if args.synthetic_gf is None else checks.physical(
+        "synthetic_gf", checks.positive("synthetic_gf", args.synthetic_gf), "fracture_energy")
     trials = trial_values(args, synthetic)
     if synthetic is None:
         curve = read_curve(args.experiment)

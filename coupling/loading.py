@@ -28,6 +28,7 @@ class Pressure:
     def __post_init__(self):
         if checks.finite("value", self.value) == 0.0:
             raise checks.InputError("value=0.0: a Pressure load needs a non-zero pressure (> 0 compresses)")
+        checks.physical("value", self.value, "pressure")
         _check_ramp(self)
 
 

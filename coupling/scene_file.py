@@ -29,7 +29,7 @@ from pathlib import Path
 
 import tomllib
 
-from brittle.checks import InputError
+from brittle.checks import PHYSICAL, InputError
 from brittle.coupling.interface import KINDS
 from brittle.coupling.platens import MODELS as PLATEN_MODELS
 from brittle.coupling.platens import PlatenSpec
@@ -47,10 +47,12 @@ SCHEMA = {
                 "n": (int, 1, 5_000_000, ""), "width": (float, 1e-5, 100.0, "m"), "height": (float, 1e-5, 100.0, "m"),
                 "radius": (float, 1e-7, 1.0, "m"), "std": (float, 0.0, 1.0, "m"), "seed": (int, 0, 2**32 - 1, ""),
                 "method": (str, None, None, METHODS)},
-    "material": {"E": (float, 1e6, 1e13, "Pa"), "nu": (float, -0.99, 0.499, ""), "rho": (float, 1.0, 1e5, "kg/m^3"),
-                 "thickness": (float, 1e-6, 100.0, "m"), "tensile_strength": (float, 1e-3, INF, "Pa"),
+    "material": {"E": (float, *PHYSICAL["E"]), "nu": (float, -0.99, 0.499, ""),
+                 "rho": (float, *PHYSICAL["rho"]), "thickness": (float, *PHYSICAL["thickness"]),
+                 "tensile_strength": (float, 1e-3, INF, "Pa"),
                  "cohesion": (float, 1e-3, INF, "Pa"), "friction_angle": (float, 0.0, 89.9, "deg"),
-                 "contact_friction": (float, 0.0, 10.0, ""), "fracture_energy": (float, 0.0, 1e7, "J/m^2")},
+                 "contact_friction": (float, 0.0, 10.0, ""), "fracture_energy": (float,
+                                                                           *PHYSICAL["fracture_energy"])},
     "bonds": {"stiffness": (str, None, None, STIFFNESS_RULES), "calibration": (float, 1e-6, 1e6, ""),
               "shear_calibration": (float, 1e-6, 1e6, ""),
               "gap": (float, -1.0, 1.0, "m"), "model": (str, None, None, tuple(BOND_MODELS)),

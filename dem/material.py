@@ -30,10 +30,9 @@ class Material:
     fracture_energy: float = 0.0
 
     def __post_init__(self):
-        checks.positive("E", self.E)
+        for name in ("E", "rho", "thickness", "fracture_energy"):  # brittle.checks.PHYSICAL
+            checks.physical(name, getattr(self, name))
         checks.in_range("nu", self.nu, -1.0, 0.5, lo_open=True, hi_open=True)
-        checks.positive("rho", self.rho)
-        checks.positive("thickness", self.thickness)
         for name in ("tensile_strength", "cohesion"):
             v = getattr(self, name)
             if not (v > 0):

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from brittle import checks
 from brittle.checks import choice, positive
 from brittle.fem.elasticity import PLANES, PlaneElasticity, edge_pressure_forces, factorize, lame
 from brittle.fem.mesh import Layer, TriMesh, mesh_layers, mesh_to_target
@@ -150,9 +151,10 @@ def solve_reference(*, width=0.1, height=0.1, pressure=1e6, E=30e9, nu=0.3, thic
     """
     say = progress or (lambda message: None)
     width, height = positive("width", width), positive("height", height)
-    pressure, t = positive("pressure", pressure), positive("thickness", thickness)
+    pressure = checks.physical("pressure", positive("pressure", pressure))
+    t = checks.physical("thickness", thickness)
     interface = choice("interface", interface, INTERFACES)
-    lame(E, nu, plane)
+    lame(checks.physical("E", E), nu, plane)
     layers = [Layer(SPECIMEN, 0.0, height)]
     if interface != "none":
         tp = positive("platen_thickness", platen_thickness)

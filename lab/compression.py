@@ -219,6 +219,10 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     probe = Probe(run)
     box = pack.extent
     total_steps = int(strain_limit / strain_rate / run.dt) + run.ramp_steps  # steps with the top moving
+    if total_steps < records:
+        raise checks.InputError(f"strain_rate={strain_rate:g} 1/s reaches strain_limit={strain_limit:g} in "
+                                f"{total_steps} steps, fewer than records={records}: lower the strain rate (a "
+                                "quasi-static test runs well below 1 /s)")
     every = max(1, total_steps // records)
     transit = wave_transit_steps(run, pack.width)
     check = min(every, transit)
