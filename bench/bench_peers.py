@@ -4,7 +4,7 @@ Packs (both 13 097 discs, radii uniform in [0.228, 0.422] mm, 5 x 10 cm):
   peers - the peers' pack (shared/peers/gen_pack.py, seed 1: 31 590 gap-based bonds,
           $PEERS_WORK/packs/pack13097_seed1.data), read here (atoms and bonds) and run by
           brittle with exactly those bonds;
-  ours  - brittle's uniaxial pack (cases.ucs.ucs_pack, seed 1, bonds at the default gap),
+  ours  - brittle's uniaxial pack (brittle.lab.specimens.ucs_pack, seed 1, bonds at the default gap),
           written here as a LAMMPS data file (write_lammps_data) and run by LAMMPS.
   peers-sorted - the peers' pack with the discs renumbered in space order (spatial_order; brittle only:
           LAMMPS sorts its atoms spatially itself), to show what memory order costs.
@@ -269,7 +269,7 @@ def main(argv=None):
         p = ucs_pack(13097, 1)
         b = install_bonds(p.x, p.y, p.r, p.default_gap)
         path = write_lammps_data(work / "packs" / "brittle_ucs13097_seed1.data", p.x, p.y, p.r, b.i, b.j,
-                                 "brittle cases.ucs.ucs_pack(13097, seed=1), bonds at the default gap")
+                                 "brittle brittle.lab.specimens.ucs_pack(13097, seed=1), bonds at the default gap")
         cases["ours"] = {"data": path, "x": p.x, "y": p.y, "r": p.r, "i": b.i, "j": b.j}
     assert BAND == 2.0 * UCS_RMAX
 

@@ -1,9 +1,9 @@
 """Cost against particle count N: explicit time per step, and the coupled static solve.
 
-1. Time per step (issues 3 and 8): the `brittle bench` scene (cases.bench.loaded_scene:
+1. Time per step: the `brittle bench` scene (brittle.lab.throughput.loaded_scene:
    bonds at the default gap, bottom rows held, top rows pushed at 1 m/s, contacts on,
    dt = 0.8 dt_crit) on the uniaxial pack scaled to N discs (radii uniform in
-   [0.228, 0.422] mm, box 5 x 10 cm x sqrt(N / 13097): cases.ucs.ucs_pack) for
+   [0.228, 0.422] mm, box 5 x 10 cm x sqrt(N / 13097): brittle.lab.specimens.ucs_pack) for
    N <= --random-max (default 50 000). Above that dem.packing.random_packing is too slow
    for this script (about 22 s at 50 000 and several minutes at 100 000 on this
    machine), so the large N use dem.packing.hex_lattice in the same box (equal discs,

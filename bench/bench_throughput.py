@@ -1,6 +1,6 @@
 """Stepping throughput per core on the 13 097-disc uniaxial pack, and where the time goes.
 
-Scene: the one of `brittle bench` (cases.bench: radii uniform in [0.228, 0.422] mm in
+Scene: the one of `brittle bench` (brittle.lab.throughput: radii uniform in [0.228, 0.422] mm in
 5 x 10 cm, bonds at the packing's default gap, bottom rows fixed, top rows pushed down at
 1 m/s, contacts on, dt = 0.8 dt_crit). The packing is generated once; each of the
 `--repeats` timed runs builds a fresh scene from it, warms up 10 steps (Numba cache

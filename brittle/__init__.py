@@ -3,8 +3,10 @@
 One import namespace: ``brittle.dem`` (particles, bonds, kernels, stepping, static solve,
 indices), ``brittle.fem`` (meshes, plane elasticity, platens, the reference continuum),
 ``brittle.coupling`` (interface, Scene, coupled loop), ``brittle.calibration``
-(strain-energy calibration, fits, G_f back-analysis), ``brittle.cases`` (the commands).
-The base modules here (``brittle.checks``, ``brittle.atomic``) import none of them.
+(strain-energy calibration, fits, G_f back-analysis), ``brittle.lab`` (specimens, test
+procedures, ensembles), ``brittle.cases`` (the commands). The base modules here
+(``brittle.checks``, ``brittle.atomic``, ``brittle.digest``, ``brittle.sweep``) import
+none of them.
 
 The public API is exported lazily, so that ``import brittle`` stays cheap::
 
@@ -50,7 +52,6 @@ _EXPORTS = {
     "envelope": "brittle.lab.envelope",
     "ensemble": "brittle.lab.ensembles",
     "Specimen": "brittle.lab.specimens",
-    "sweep": "brittle.sweep",
     "write_json": "brittle.atomic",
     "write_csv": "brittle.coupling.output",
 }

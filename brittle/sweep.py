@@ -1,7 +1,7 @@
 """The one sweep runner: independent runs in this process, in local processes, or on a
 dask.distributed cluster.
 
-`executor(workers, scheduler)` yields a concurrent.futures executor: one worker thread
+`executor(workers, scheduler)` yields a concurrent.futures executor: the tasks in turn
 in this process for workers == 1 (any callable, no pickling), a ProcessPoolExecutor of
 `workers` spawned processes with one BLAS/OpenMP/Numba thread each, or, with
 `scheduler` (an address such as tcp://host:8786), the executor of a dask Client (the
@@ -23,15 +23,12 @@ not depend on where or in which order the tasks ran: each task carries its input
 from __future__ import annotations
 
 import contextlib
-import functools
-import hashlib
-import importlib.util
 import logging
 import multiprocessing
 import os
 import pickle
 import sys
-from concurrent.futures import CancelledError, ProcessPoolExecutor, ThreadPoolExecutor, as_completed
+from concurrent.futures import CancelledError, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,11 +36,10 @@ from tqdm import tqdm
 
 from brittle import checks
 from brittle.atomic import atomic_path
+from brittle.digest import code_digest, digest
 
 SINGLE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 CONNECT_TIMEOUT = "10s"  # to reach a dask scheduler
-PACKAGES = ("brittle", "brittle.dem", "brittle.fem", "brittle.coupling", "brittle.calibration", "brittle.lab",
-            "brittle.cases")
 ON_ERROR = ("raise", "keep")
 
 
@@ -94,14 +90,18 @@ def executor(workers: int = 1, scheduler: str | None = None):
     if scheduler is None:
         workers = checks.positive_int("workers", workers)
         if workers == 1:
-            with ThreadPoolExecutor(1) as ex:
-                yield ex
+            yield InlineExecutor()
             return
         # spawn, not fork: a forked child inherits the parent's OpenBLAS/gmsh threads and
         # locks and can hang in its first BLAS call or mesh
-        with _single_threaded_children(), ProcessPoolExecutor(
-                workers, mp_context=multiprocessing.get_context("spawn")) as ex:
+        with _single_threaded_children():
+            ex = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+        try:
             yield ex
+        except BaseException:  # Ctrl-C or a failure: do not wait for the queued runs
+            ex.shutdown(wait=False, cancel_futures=True)
+            raise
+        ex.shutdown()
         return
     try:
         from dask.distributed import Client
@@ -127,6 +127,19 @@ def executor(workers: int = 1, scheduler: str | None = None):
             log.setLevel(level)
 
 
+class InlineExecutor:
+    """One worker: each task runs in this process when it is submitted (any callable, no
+    pickling; Ctrl-C stops at once)."""
+
+    def submit(self, fn, *args) -> Future:
+        fut = Future()
+        try:
+            fut.set_result(fn(*args))
+        except Exception as exc:  # a failed run is an outcome; Ctrl-C is not
+            fut.set_exception(exc)
+        return fut
+
+
 class SchedulerExecutor:
     """A dask Client's executor that knows its scheduler's address, so that a lost
     scheduler is reported by name."""
@@ -142,22 +155,10 @@ class SchedulerExecutor:
             raise SweepError(f"scheduler {self.address}: {type(exc).__name__}: {exc}") from None
 
 
-@functools.cache
-def code_digest() -> str:
-    """A digest of brittle's source files: a stored result is reused only by the same code."""
-    h = hashlib.sha256()
-    for name in PACKAGES:
-        folder = Path(importlib.util.find_spec(name).submodule_search_locations[0])
-        for path in sorted(folder.glob("*.py")):
-            h.update(f"{name}/{path.name}".encode())
-            h.update(path.read_bytes())
-    return h.hexdigest()
-
-
 def _digest(fn, item) -> str:
     """The name under which a task's result is stored: a digest of the code, the task's
-    function and its item."""
-    return hashlib.sha256(code_digest().encode() + pickle.dumps((fn, item), protocol=4)).hexdigest()[:32]
+    function and its item, by value (brittle.digest)."""
+    return digest((code_digest(), fn, item))[:32]
 
 
 def _stored(store, key):
@@ -194,10 +195,8 @@ def run_tasks(ex, fn, items, *, weights=None, desc="runs", on_error="raise", sto
                 out[k] = hit[0]
     todo = [k for k in range(len(items)) if keys[k] is None or out[k] is None]
     order = sorted(todo, key=lambda k: -(weights[k] if weights is not None else 0))
-    futures = {ex.submit(fn, items[k]): k for k in order}
     with tqdm(total=len(items), initial=len(items) - len(todo), desc=desc, file=sys.stderr, leave=False) as bar:
-        for fut in as_completed(futures):
-            k = futures[fut]
+        for k, fut in _outcomes(ex, fn, items, order):
             exc = CancelledError() if fut.cancelled() else fut.exception()
             if exc is None:
                 out[k] = fut.result()
@@ -219,6 +218,18 @@ def run_tasks(ex, fn, items, *, weights=None, desc="runs", on_error="raise", sto
                     raise checks.InputError(f"{desc}: {r.message}")
                 raise SweepError(f"{desc}: the run for {r.item!r} failed: {r}")
     return out
+
+
+def _outcomes(ex, fn, items, order):
+    """(index, finished future) of every task: in turn on an InlineExecutor (each stored as
+    it finishes), else submitted at once and taken as they complete."""
+    if isinstance(ex, InlineExecutor):
+        for k in order:
+            yield k, ex.submit(fn, items[k])
+        return
+    futures = {ex.submit(fn, items[k]): k for k in order}
+    for fut in as_completed(futures):
+        yield futures[fut], fut
 
 
 def _lost(exc) -> bool:

@@ -15,7 +15,7 @@ def add_parser(sub):
     p.add_argument("--particles", type=int, default=UCS_PARTICLES)
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--trade", action="store_true", help="measure the speed-accuracy trade (cases.trade), minutes")
+    p.add_argument("--trade", action="store_true", help="measure the speed-accuracy trade (brittle.lab.trade), minutes")
 
 
 def run(args) -> dict:

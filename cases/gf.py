@@ -1,7 +1,7 @@
 """`brittle gf`: back-analysis of the fracture energy G_f (the paper's section 4, docs/theory.md, steps 1-9).
 
 Scene (step 1): the double-edge-notched direct-tension specimen of
-cases.size_objectivity, by default 2.5 x 0.25 m, mean radius 20 mm (413 discs a
+lab.specimens, by default 2.5 x 0.25 m, mean radius 20 mm (413 discs a
 packing), notches 0.2 W from both sides (ligament 1.5 m = 7.5 l_ch at G_f = 60: the
 crack localises), top band pulled at 0.01 m/s (about 150 wave transits of H to
 separation), as COPIES independent packings of thickness t/COPIES each (their mean: one

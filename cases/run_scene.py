@@ -44,27 +44,30 @@ def _checkpoint(sim, path: Path, rows, series, out: Path):
 def _history(history, step: int, series, out: Path) -> list:
     """The ledger rows up to `step` and, when the run writes into the same folder, the VTK
     frames of the run a checkpoint continues."""
-    if not history:
+    rows = [r for r in (history or {}).get("rows", []) if r["step"] <= step]
+    frames = {k: [tuple(x) for x in v][:len(rows)] for k, v in (history or {}).get("frames", {}).items()}
+    if not rows:
         print("run: the checkpoint has no history: energy.csv and the .pvd start at the resume", file=sys.stderr)
-        return []
-    rows = [r for r in history["rows"] if r["step"] <= step]
-    if history["out"] == str(out.resolve()):
-        series.frames = {k: [tuple(x) for x in v][:len(rows)] for k, v in history["frames"].items()}
-    else:  # the earlier frames are in another folder: never mix the two series
-        print(f"run: the checkpoint's frames are in {history['out']}; the .pvd here starts at the resume",
-              file=sys.stderr)
+    if frames and all((series.folder / f).is_file() for v in frames.values() for _, f in v):
+        series.frames = frames  # the run's own frames are here (the same folder, or moved with it)
+    elif frames:  # they are in another folder: never mix the two series
+        print(f"run: the checkpoint's frames are in {(history or {}).get('out')}; the .pvd here starts at the "
+              "resume", file=sys.stderr)
+    if not series.frames["particles"] and any(series.folder.glob("particles_*.vtu")):
+        raise checks.InputError(f"out={str(out)!r} holds VTK frames of another run ({series.folder}); "
+                                "resume into an empty folder or the checkpoint's own")
     return rows
 
 
 def _clean_stale(out: Path) -> None:
-    """Remove temporary files an interrupted write left behind (brittle.atomic)."""
-    for tmp in out.glob(".*.npz"):
+    """Remove the temporary files an interrupted checkpoint write left behind (brittle.atomic)."""
+    for tmp in out.glob(".checkpoint.npz.*.npz"):
         tmp.unlink(missing_ok=True)
 
 
 def _write_records(out: Path, rows, sim) -> None:
     if rows:
-        keys = ["step", "time", *sim.energy()]  # the ledger's order (a resumed history is key-sorted)
+        keys = ["step", "time", *sim.energy()]  # the ledger's order
         write_csv(out / "energy.csv", {key: [r[key] for r in rows] for key in keys})
 
 

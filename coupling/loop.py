@@ -40,7 +40,7 @@ def fe_internal(indptr, indices, data, pq, pq0, pf):
 
 
 @njit(**FAST)
-def platen_forces(step, ramp, last, ctrl, P, r, PL, I, mu_i, iout):
+def platen_forces(ramp, last, ctrl, P, r, PL, I, mu_i, iout):
     """The platens' part of a coupled step, between the particles' pair forces and their
     update: interface forces on discs and nodes, then (dynamic FE platens) the FE internal
     forces -K u and the nodes' leapfrog update. Returns the platens' kinetic energy and
@@ -65,8 +65,8 @@ def coupled_advance(nsteps, step0, ctrl, P, BC, B, C, FR, EV, q_ref, base, ledge
         last = s == nsteps - 1
         k0 = kr.pair_step(step, ctrl, P, B, C, FR, EV, ledger, diag, last)
         ramp = kr.ramp_factor(step, ctrl.ramp_steps)
-        kinetic, work = platen_forces(step, ramp, last, ctrl, P, r, PL, I, mu_i, iout)
-        status = kr.finish_step(k0, step, ramp, last, ctrl, P, BC, B, FR, EV, q_ref, base, ledger, diag, kinetic,
+        kinetic, work = platen_forces(ramp, last, ctrl, P, r, PL, I, mu_i, iout)
+        status = kr.finish_step(k0, ramp, last, ctrl, P, BC, B, FR, EV, q_ref, base, ledger, diag, kinetic,
                                 work)
         if status != kr.OK:
             return s + 1, status

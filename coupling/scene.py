@@ -15,7 +15,7 @@ dem.protocol. The loadings are in coupling.loading.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
+import functools
 import json
 import zipfile
 from dataclasses import dataclass, field
@@ -39,7 +39,7 @@ from brittle.dem.material import Material
 from brittle.dem.packing import Packing
 from brittle.dem.protocol import RunProtocol
 from brittle.dem.simulation import LEDGER_KEYS, Simulation, balance, boundary_dofs, force_ratio, relax
-from brittle.sweep import code_digest
+from brittle.digest import canonical, source_digest
 
 
 @dataclass
@@ -79,6 +79,12 @@ class Scene:
 
     def build(self) -> CoupledRun:
         return CoupledRun(self)
+
+
+@functools.cache
+def _physics_digest() -> str:
+    """The code a checkpoint's state depends on: the base, dem, fem and coupling."""
+    return source_digest(("brittle", "brittle.dem", "brittle.fem", "brittle.coupling"))
 
 
 def _differences(a, b, where="") -> list[str]:
@@ -352,26 +358,24 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
     PLATEN_STATE = ("q", "v", "f", "fr", "vpres", "fb_prev", "dx_prev", "ledger", "diag")
 
     def fingerprint(self) -> dict:
-        """Everything that defines this run's scene, as JSON-able values (arrays by digest):
+        """Everything that defines this run's scene, by value (brittle.digest.canonical):
         the material, packing, bonds, platens, interface, loading, damping and step
-        settings, and the code (brittle.sweep.code_digest). A checkpoint carries it."""
+        settings, and the physics code (dem, fem, coupling and the base, with the
+        numerical libraries' versions). A checkpoint carries it."""
         sc = self.scene
 
-        def plain(v):
-            if isinstance(v, np.ndarray):
-                return "sha256:" + hashlib.sha256(np.ascontiguousarray(v).tobytes()).hexdigest()[:16]
+        def fields(v):  # a dataclass by its fields, so that a difference names the field
             if dataclasses.is_dataclass(v):
-                return {"type": type(v).__name__, **{k: plain(x) for k, x in dataclasses.asdict(v).items()}}
-            if isinstance(v, (list, tuple)):
-                return [plain(x) for x in v]
-            return v
+                return {"type": type(v).__name__, **{f.name: canonical(getattr(v, f.name))
+                                                     for f in dataclasses.fields(v)}}
+            return canonical(v)
 
         p = sc.packing
-        fp = {f.name: plain(getattr(sc, f.name)) for f in dataclasses.fields(sc) if f.name != "packing"}
+        fp = {f.name: fields(getattr(sc, f.name)) for f in dataclasses.fields(sc) if f.name != "packing"}
         fp["packing"] = {"n": int(p.n), "width": float(p.width), "height": float(p.height),
-                         "discs": plain(np.concatenate([p.x, p.y, p.r]))}
-        fp["code"] = code_digest()
-        return json.loads(json.dumps(fp, default=str))
+                         "discs": canonical(np.concatenate([p.x, p.y, p.r]))}
+        fp["code"] = _physics_digest()
+        return fp
 
     def save_checkpoint(self, path, history: dict | None = None) -> Path:
         """All evolving state (particles, bonds, contacts, breaks, platens, interface), the
@@ -384,7 +388,7 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
             d.update({f"platen_{k}": getattr(self.pl, k) for k in self.PLATEN_STATE})
             d.update({f"iface_{k}": v for k, v in self.iface.items()})
             d["platen_load_prev"] = self._platen_load_prev
-        d["fingerprint"] = np.array(json.dumps(self.fingerprint(), sort_keys=True))
+        d["fingerprint"] = np.array(json.dumps(self.fingerprint(), sort_keys=True))  # JSON: exact float reprs
         d["history"] = np.array(json.dumps(history))
         with atomic_path(path, suffix=".npz") as tmp:
             np.savez(tmp, **d)

@@ -433,7 +433,7 @@ def step_status(kinetic, work, base, diag, drift_limit, dt, dx_limit, q, q_ref):
 
 
 @njit(**FAST)
-def finish_step(k0, step, ramp, last, ctrl, P, BC, B, FR, EV, q_ref, base, ledger, diag, kinetic_other, work_other):
+def finish_step(k0, ramp, last, ctrl, P, BC, B, FR, EV, q_ref, base, ledger, diag, kinetic_other, work_other):
     """The second half of a step, after every force is in P.f: update_step, then the
     watchdog's step_status, with the kinetic energy and boundary work of other bodies
     (a coupling's platens; 0 for particles alone) added to the particles'."""
@@ -452,7 +452,7 @@ def advance(nsteps, step0, ctrl, P, BC, B, C, FR, EV, q_ref, base, ledger, diag)
         step = step0 + s
         last = s == nsteps - 1
         k0 = pair_step(step, ctrl, P, B, C, FR, EV, ledger, diag, last)
-        status = finish_step(k0, step, ramp_factor(step, ctrl.ramp_steps), last, ctrl, P, BC, B, FR, EV, q_ref,
+        status = finish_step(k0, ramp_factor(step, ctrl.ramp_steps), last, ctrl, P, BC, B, FR, EV, q_ref,
                              base, ledger, diag, 0.0, 0.0)
         if status != OK:
             return s + 1, status

@@ -36,7 +36,7 @@ def scene(gf, *, radius, model, specimen, seed):
 
 def synthetic_experiment(factory, gf: float, velocity: float, samples_per_wf: float = 1000 / 12):
     """The synthetic test: factory(gf) loaded to complete separation (else to the size
-    study's run limit: cases.size_objectivity.to_separation), samples_per_wf samples a w_f."""
+    study's run limit: lab.size_objectivity.to_separation), samples_per_wf samples a w_f."""
     sim, loaded = factory(gf)
     run = to_separation(sim, loaded, velocity, 2.0 * gf / MATERIAL.tensile_strength, samples_per_wf)
     return check_curve(run["displacement"], run["force"], "synthetic experiment")

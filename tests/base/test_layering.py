@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+import brittle
+
 ROOT = Path(__file__).resolve().parents[2]
 BASE = "brittle"
 # package -> the brittle packages it may import (besides itself and the base)
@@ -22,6 +24,7 @@ ALLOWED = {
     "cases": {"lab", "calibration", "coupling", "dem", "fem"},
 }
 FOLDER = {name: ROOT / (name if name != BASE else "brittle") for name in ALLOWED}
+EXPORTS = brittle._EXPORTS  # name -> the module it is exported from
 
 
 def modules():
@@ -31,11 +34,14 @@ def modules():
 
 
 def target(node, path) -> list[str]:
-    """The absolute module names an import statement names."""
+    """The absolute module names an import statement names; `from brittle import X` names
+    the subpackage X, or the module a lazy export X comes from (brittle._EXPORTS)."""
     if isinstance(node, ast.Import):
         return [a.name for a in node.names]
     if node.level:
         raise AssertionError(f"{path}:{node.lineno}: relative import; use brittle.<package>.<module>")
+    if node.module == BASE:
+        return [EXPORTS.get(a.name, f"{BASE}.{a.name}") for a in node.names]
     return [node.module]
 
 

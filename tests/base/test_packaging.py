@@ -11,8 +11,10 @@ from pathlib import Path
 
 import pytest
 
+from brittle.digest import PACKAGES
+
 ROOT = Path(__file__).resolve().parents[2]
-SUBPACKAGES = ("dem", "fem", "coupling", "calibration", "lab", "cases")
+SUBPACKAGES = tuple(name.split(".")[1] for name in PACKAGES[1:])  # dem, fem, ...
 
 
 @pytest.fixture(scope="module")
@@ -47,10 +49,9 @@ def test_fresh_environment_imports_brittle_dem_but_not_dem(wheel, tmp_path):
     py = env / "bin" / "python"
     subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)],
                    check=True, capture_output=True)
-    code = ("import importlib.util as u, brittle.dem, brittle.fem, brittle.coupling, brittle.calibration, "
-            "brittle.lab, brittle.cases\n"
-            "print(brittle.dem.__file__)\n"
-            "print([m for m in ('dem', 'fem', 'coupling', 'calibration', 'lab', 'cases') if u.find_spec(m)])")
+    code = (f"import importlib, importlib.util as u\nfor m in {PACKAGES!r}: importlib.import_module(m)\n"
+            "import brittle.dem\nprint(brittle.dem.__file__)\n"
+            f"print([m for m in {SUBPACKAGES!r} if u.find_spec(m)])")
     out = subprocess.run([str(py), "-c", code], cwd=tmp_path, check=True, capture_output=True, text=True).stdout
     where, found = out.splitlines()
     assert Path(where).is_relative_to(env)

@@ -91,3 +91,55 @@ def test_cli_writes_outputs(tmp_path, monkeypatch, printed_json):
     for name in ("energy_vs_coordination", "alpha_vs_coordination", "errors"):
         assert (out / f"{name}.png").stat().st_size > 1000
     assert json.loads((out / "study.json").read_text())["laws"]["all"]["runs"] == 5
+
+
+def test_store_keys_are_by_value(tmp_path):
+    """The same task gives the same key in another process and after a pickle round trip
+    (the identity of its objects, a numpy integer for an int do not count); another item,
+    another function or another lambda of the same file give another key."""
+    import pickle
+    import subprocess
+    import sys
+
+    import numpy as np
+
+    from brittle.dem.packing import random_packing
+    from brittle.lab.ensembles import _ucs_case
+    from brittle.sweep import _digest
+
+    item = {"seed": 3, "replica": 0, "safety": 0.8, "strain_rate": 0.025, "particles": 300}
+    here = _digest(_ucs_case, item)
+    code = ("from brittle.lab.ensembles import _ucs_case; from brittle.sweep import _digest; "
+            f"print(_digest(_ucs_case, {item!r}))")
+    there = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert there == here
+    assert _digest(_ucs_case, dict(item, seed=np.int64(3))) == here
+    assert _digest(_ucs_case, dict(item, seed=4)) != here
+    assert _digest(len, item) != here
+    pack = random_packing(60, 0.01, 0.01, radius=5e-4, seed=1)
+    assert _digest(len, pack) == _digest(len, pickle.loads(pickle.dumps(pack)))
+    assert _digest(lambda x: x, 1) != _digest(lambda x: x * 2, 1)
+
+
+def test_a_stored_sweep_resumes_and_ctrl_c_stops_at_once(tmp_path):
+    """With a store, a repeated sweep runs only what is missing; on one worker Ctrl-C stops
+    the sweep at once, the runs finished before it kept."""
+    from brittle.sweep import sweep
+
+    calls = []
+
+    def run(x):
+        calls.append(x)
+        if x == "stop":
+            raise KeyboardInterrupt
+        return x * 2
+
+    store = tmp_path / "runs"
+    with pytest.raises(KeyboardInterrupt):
+        sweep(run, [1, "stop", 3], store=store)
+    assert calls == [1, "stop"] and len(list(store.glob("*.pkl"))) == 1
+    calls.clear()
+    assert sweep(run, [1, 3], store=store) == [2, 6]
+    assert calls == [3]  # 1 came from the store
+    calls.clear()
+    assert sweep(run, [1, 3], store=store) == [2, 6] and calls == []

@@ -28,17 +28,13 @@ def test_every_command_shares_the_contract():
             assert not hasattr(ns, "workers"), name
 
 
-def last_json(capsys):
-    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-
-
-def test_ucs_report_on_a_finished_run(tmp_path, capsys):
+def test_ucs_report_on_a_finished_run(tmp_path, printed_json):
     out = tmp_path / "ucs"
     assert cli.main(["ucs", "--particles", "400", "--strain-rate", "0.4", "--records", "60", "--out", str(out),
                      "--json"]) == 0
-    run = last_json(capsys)
+    run = printed_json()
     assert cli.main(["ucs-report", str(out), "--json"]) == 0
-    rep = last_json(capsys)
+    rep = printed_json()
     assert json.loads((out / "p1_report.json").read_text())["p1_record"] == rep["p1_record"]
     if run["report_strain"] is None:
         assert rep["p1_record"] is None
@@ -53,11 +49,11 @@ def test_conditions_refuses_a_condition_that_does_not_exist(capsys):
     assert exc.value.code == 2 and "invalid choice: 7" in capsys.readouterr().err
 
 
-def test_size_objectivity_on_the_coarsest_resolution(tmp_path, capsys):
+def test_size_objectivity_on_the_coarsest_resolution(tmp_path, printed_json):
     out = tmp_path / "so"
     assert cli.main(["size-objectivity", "--radii", "80", "--models", "softening", "--no-rate-check",
                      "--workers", "1", "--out", str(out), "--json"]) == 0
-    res = last_json(capsys)
+    res = printed_json()
     (row,) = res["rows"]
     assert row["model"] == "softening" and row["radius"] == pytest.approx(0.08)
     # the softening bond dissipates G_f per separated bond area, and a little more in the

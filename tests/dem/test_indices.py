@@ -1,5 +1,5 @@
 """Fracture indices on synthetic crack fields with known answers (dem.indices), and the
-fracture figures (cases.fracture_plots)."""
+fracture figures (brittle.lab.figures)."""
 import json
 import math
 from types import SimpleNamespace

@@ -1,4 +1,4 @@
-"""Notched direct tension (cases.size_objectivity): the notch cut, the separation test,
+"""Notched direct tension (brittle.lab.specimens, brittle.lab.size_objectivity): the notch cut, the separation test,
 the brittle bond's stored energy per broken area growing with r, the softening bond's G_f
 per separated bond, and the correction paying its bank where the specimen stores enough."""
 import numpy as np

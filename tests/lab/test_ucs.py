@@ -1,4 +1,4 @@
-"""The uniaxial case end to end on a small pack (cases.ucs): P1 is after the peak and has a
+"""The uniaxial case end to end on a small pack (brittle.lab.compression): P1 is after the peak and has a
 crack that cuts the specimen; the summary carries what docs/results.md reports."""
 import pytest
 
