@@ -47,40 +47,20 @@ CASES = [
     (["run", "{tmp}/viscous.toml", "--out", "{tmp}/v"], 4, ["viscous damping 1e+08 1/s", "> 2"]),
 ]
 
-SCENE = """
-[packing]
-generator = "random"
-n = 300
-width = 0.02
-height = 0.02
-radius = 0.55e-3
-seed = 2
-[material]
-E = 30e9
-[platens]
-model = "rigid"
-[loading]
-type = "{load}"
-value = {value}
-[run]
-mode = "{mode}"
-steps = 2000
-record_every = 50
-{extra}
-"""
+# a small scene in TOML's inline tables: 300 discs between rigid platens
+PACKING = 'packing = {generator = "random", n = 300, width = 0.02, height = 0.02, radius = 0.55e-3, seed = 2}'
 
 
 def scenes(tmp_path: Path) -> None:
-    """A static scene, one driven too fast and one damped too hard (both dynamic)."""
-    for name, load, value, mode, extra in (("static", "pressure", 1e6, "static", ""),
-                                          ("fast", "velocity", -1e4, "dynamic", ""),
-                                          ("viscous", "pressure", 1e6, "dynamic", "viscous_damping = 1e8")):
-        every = 2 if name == "viscous" else 50  # records before the blow-up
-        body = SCENE.format(load=load, value=value, mode=mode, extra=extra).replace("record_every = 50",
-                                                                                   f"record_every = {every}")
-        if mode == "static":
-            body = body.replace("steps = 2000\nrecord_every = 50\n", "")
-        (tmp_path / f"{name}.toml").write_text(body)
+    """A static scene, one driven too fast and one damped too hard (both dynamic, with
+    records before the blow-up)."""
+    dynamic = 'mode = "dynamic", steps = 2000, record_every = {every}'
+    for name, loading, run in (("static", 'type = "pressure", value = 1e6', 'mode = "static"'),
+                               ("fast", 'type = "velocity", value = -1e4', dynamic.format(every=50)),
+                               ("viscous", 'type = "pressure", value = 1e6',
+                                dynamic.format(every=2) + ", viscous_damping = 1e8")):
+        (tmp_path / f"{name}.toml").write_text(f'{PACKING}\nmaterial = {{E = 30e9}}\nplatens = {{model = "rigid"}}\n'
+                                               f"loading = {{{loading}}}\nrun = {{{run}}}\n")
 
 
 @pytest.mark.parametrize("argv, status, words", CASES, ids=[" ".join(c[0][:2]) for c in CASES])
