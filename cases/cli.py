@@ -82,6 +82,8 @@ def main(argv=None) -> int:
     try:
         if args.out:
             checks.writable_folder("out", args.out)
+        if hasattr(args, "workers"):
+            checks.positive_int("workers", args.workers)
         result = args.func(args)
     except (Exception, KeyboardInterrupt) as exc:
         if getattr(args, "debug", False):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -211,6 +212,22 @@ def radius_for_area_fraction(n, width, height, fraction=1.0) -> float:
     n = positive_int("n", n)
     area = positive("width", width) * positive("height", height)
     return math.sqrt(positive("fraction", fraction) * area / (n * math.pi))
+
+
+# peak memory of random_packing per disc [bytes] (measured at 20 000 discs: 8.0 kB)
+MEMORY_PER_DISC = 8_000
+
+
+def _fits_in_memory(n: int) -> None:
+    """Refuse a packing whose generation would not fit in this machine's memory."""
+    try:
+        total = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not on Linux
+        return
+    need = n * MEMORY_PER_DISC
+    if need > total:
+        raise InputError(f"n={n} discs: generating them needs about {need / 1e9:.3g} GB, more than this machine's "
+                         f"{total / 1e9:.3g} GB; allowed: at most {total // MEMORY_PER_DISC} discs here")
 
 
 def sample_radii(n, mean=None, std=0.0, *, values=None, rmin=None, rmax=None, seed=0) -> np.ndarray:
@@ -436,6 +453,7 @@ def random_packing(
     (mean, max, relative to r̄). Same seed, same packing.
     """
     n = positive_int("n", n)
+    _fits_in_memory(n)
     width = positive("width", width)
     height = positive("height", height)
     method = choice("method", method, METHODS)

@@ -40,6 +40,8 @@ CASES = [
     (["ucs", "--strain-rate", "1e6", "--particles", "300", "--out", "{tmp}/u"], 2,
      ["strain_rate=1e+06", "lower the strain rate"]),
     (["gf", "--synthetic-gf", "1e300", "--out", "{tmp}/g"], 2, ["synthetic_gf=1e+300", "J/m^2"]),
+    (["bench", "--particles", "200000000", "--out", "{tmp}/b"], 2, ["n=200000000 discs", "GB", "at most"]),
+    (["ucs", "--workers", "0", "--particles", "300", "--out", "{tmp}/u"], 2, ["workers=0"]),
     (["run", "{tmp}/static.toml", "--checkpoint-every", "2", "--out", "{tmp}/s"], 2,
      ["--checkpoint-every applies to [run] mode = \"dynamic\" only"]),
     (["run", "{tmp}/fast.toml", "--out", "{tmp}/f"], 4,
