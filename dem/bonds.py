@@ -96,6 +96,10 @@ def install_bonds(x, y, r, gap: float, thickness: float = 1.0) -> Bonds:
     checks.positive("thickness", thickness)
     if not np.isfinite(gap):
         raise checks.InputError(f"gap={gap!r} must be finite")
+    d = 2.0 * float(np.mean(r)) if np.size(r) else 0.0
+    if abs(gap) > d:  # a tolerance, not a reach: beyond a diameter it bonds discs that do not touch
+        raise checks.InputError(f"gap={gap!r} m is more than the discs' mean diameter {d:.3g} m; allowed: "
+                                f"|gap| <= {d:.3g} m (a bond joins touching or nearly touching discs)")
     i, j = pairs_within(x, y, r, gap)
     L0 = np.hypot(x[j] - x[i], y[j] - y[i])
     if np.any(L0 <= 0):

@@ -42,6 +42,7 @@ CASES = [
     (["gf", "--synthetic-gf", "1e300", "--out", "{tmp}/g"], 2, ["synthetic_gf=1e+300", "J/m^2"]),
     (["bench", "--particles", "200000000", "--out", "{tmp}/b"], 2, ["n=200000000 discs", "GB", "at most"]),
     (["ucs", "--workers", "0", "--particles", "300", "--out", "{tmp}/u"], 2, ["workers=0"]),
+    (["run", "{tmp}/gap.toml", "--out", "{tmp}/g"], 2, ["gap=1.0 m is more than the discs' mean diameter"]),
     (["run", "{tmp}/static.toml", "--checkpoint-every", "2", "--out", "{tmp}/s"], 2,
      ["--checkpoint-every applies to [run] mode = \"dynamic\" only"]),
     (["run", "{tmp}/fast.toml", "--out", "{tmp}/f"], 4,
@@ -60,7 +61,8 @@ def scenes(tmp_path: Path) -> None:
     for name, loading, run in (("static", 'type = "pressure", value = 1e6', 'mode = "static"'),
                                ("fast", 'type = "velocity", value = -1e4', dynamic.format(every=50)),
                                ("viscous", 'type = "pressure", value = 1e6',
-                                dynamic.format(every=2) + ", viscous_damping = 1e8")):
+                                dynamic.format(every=2) + ", viscous_damping = 1e8"),
+                               ("gap", 'type = "pressure", value = 1e6', 'mode = "static"}\nbonds = {gap = 1.0')):
         (tmp_path / f"{name}.toml").write_text(f'{PACKING}\nmaterial = {{E = 30e9}}\nplatens = {{model = "rigid"}}\n'
                                                f"loading = {{{loading}}}\nrun = {{{run}}}\n")
 
