@@ -11,13 +11,14 @@ change) and the history (ledger rows, VTK frames), so that a resumed run's energ
 from __future__ import annotations
 
 import sys
+import uuid
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
 from brittle import checks
-from brittle.atomic import write_json
+from brittle.atomic import write_json, write_text
 from brittle.cases.contract import command
 from brittle.coupling.output import VtkSeries, write_csv
 from brittle.coupling.scene_file import scene_from_file
@@ -35,28 +36,36 @@ def _plain(d):
     return {k: v for k, v in d.items() if not isinstance(v, np.ndarray)}
 
 
-def _checkpoint(sim, path: Path, rows, series, out: Path):
-    """The run's state and its history (ledger rows, VTK frames, the folder they are in) as
-    one atomic file."""
-    sim.save_checkpoint(path, {"rows": rows, "frames": series.frames, "out": str(out.resolve())})
+RUN_ID = "run_id"  # beside a run's VTK frames: which run wrote them
 
 
-def _history(history, step: int, series, out: Path) -> list:
-    """The ledger rows up to `step` and, when the run writes into the same folder, the VTK
-    frames of the run a checkpoint continues."""
-    rows = [r for r in (history or {}).get("rows", []) if r["step"] <= step]
-    frames = {k: [tuple(x) for x in v][:len(rows)] for k, v in (history or {}).get("frames", {}).items()}
+def _checkpoint(sim, path: Path, rows, series, out: Path, run_id: str):
+    """The run's state and its history (ledger rows, VTK frames, the folder they are in,
+    the run's id) as one atomic file."""
+    sim.save_checkpoint(path, {"rows": rows, "frames": series.frames, "out": str(out.resolve()), "run_id": run_id})
+
+
+def _history(history, step: int, series, out: Path) -> tuple[list, str]:
+    """The ledger rows up to `step`, and the VTK frames of the run a checkpoint continues
+    where they are this folder's (the run id beside them is the checkpoint's: the same
+    folder, or moved with it); a folder holding another run's frames is refused. Returns
+    the rows and the run's id."""
+    history = history or {}
+    rows = [r for r in history.get("rows", []) if r["step"] <= step]
+    run_id = history.get("run_id") or uuid.uuid4().hex
     if not rows:
         print("run: the checkpoint has no history: energy.csv and the .pvd start at the resume", file=sys.stderr)
-    if frames and all((series.folder / f).is_file() for v in frames.values() for _, f in v):
-        series.frames = frames  # the run's own frames are here (the same folder, or moved with it)
-    elif frames:  # they are in another folder: never mix the two series
-        print(f"run: the checkpoint's frames are in {(history or {}).get('out')}; the .pvd here starts at the "
-              "resume", file=sys.stderr)
-    if not series.frames["particles"] and any(series.folder.glob("particles_*.vtu")):
+    marker = series.folder / RUN_ID
+    here = marker.read_text().strip() if marker.is_file() else None
+    if here == run_id:
+        series.frames = {k: [tuple(x) for x in v][:len(rows)] for k, v in history.get("frames", {}).items()}
+    elif any(series.folder.glob("particles_*.vtu")):
         raise checks.InputError(f"out={str(out)!r} holds VTK frames of another run ({series.folder}); "
                                 "resume into an empty folder or the checkpoint's own")
-    return rows
+    elif history.get("frames", {}).get("particles"):  # they are in another folder: never mix two series
+        print(f"run: the checkpoint's frames are in {history.get('out')}; the .pvd here starts at the resume",
+              file=sys.stderr)
+    return rows, run_id
 
 
 def _clean_stale(out: Path) -> None:
@@ -91,8 +100,10 @@ def run(args) -> dict:
         series = VtkSeries(out / "vtk")
         rows, k = [], 0
         _clean_stale(out)
+        run_id = uuid.uuid4().hex
         if args.resume:
-            rows = _history(sim.load_checkpoint(args.resume), sim.dem.step_count, series, out)
+            rows, run_id = _history(sim.load_checkpoint(args.resume), sim.dem.step_count, series, out)
+        write_text(series.folder / RUN_ID, run_id + "\n")
         steps, every = cfg.get("steps", 10_000), cfg.get("record_every", 1000)
         try:
             with tqdm(total=steps, initial=min(sim.dem.step_count, steps), desc="run", unit="step",
@@ -105,14 +116,14 @@ def run(args) -> dict:
                     series.write(sim)
                     k += 1
                     if every_ck and k % every_ck == 0:
-                        _checkpoint(sim, out / "checkpoint.npz", rows, series, out)
+                        _checkpoint(sim, out / "checkpoint.npz", rows, series, out, run_id)
         except (SimulationError, KeyboardInterrupt) as exc:  # keep what the run recorded, marked as stopped
             _write_records(out, rows, sim)
             stop = str(exc) if isinstance(exc, SimulationError) else "interrupted"
             write_json(out / "run.json", {**res, "stopped": stop, "steps": sim.dem.step_count})
             raise
         if every_ck:
-            _checkpoint(sim, out / "checkpoint.npz", rows, series, out)
+            _checkpoint(sim, out / "checkpoint.npz", rows, series, out, run_id)
         _write_records(out, rows, sim)
         res.update(sim.energy(), steps=sim.dem.step_count, breaks=int(sim.dem.ev_count[0]))
     write_json(out / "run.json", res)

@@ -105,6 +105,10 @@ def test_resumed_run_carries_on_its_history(tmp_path, write_file, capsys):
                  str(first / "checkpoint.npz")]) == 0
     assert (first / "energy.csv").read_text() == (whole / "energy.csv").read_text()
     assert (first / "vtk" / "particles.pvd").read_text().count("<DataSet") == 4
+    # a folder with another run's frames is refused, not overwritten
+    assert main(["run", str(tmp_path / "a.toml"), "--out", str(whole), "--resume",
+                 str(first / "checkpoint.npz")]) == 2
+    assert "holds VTK frames of another run" in capsys.readouterr().err
     assert main(["run", str(tmp_path / "a.toml"), "--out", str(rest), "--checkpoint-every", "-1"]) == 2
 
 
