@@ -218,15 +218,16 @@ def radius_for_area_fraction(n, width, height, fraction=1.0) -> float:
 MEMORY_PER_DISC = 8_000
 
 
-def _fits_in_memory(n: int) -> None:
-    """Refuse a packing whose generation would not fit in this machine's memory."""
+def check_memory(n: int, name: str = "n") -> None:
+    """Refuse a packing of n discs whose generation would not fit in this machine's memory
+    (`name`: the parameter the user gave n by)."""
     try:
         total = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError, AttributeError):  # pragma: no cover - not on Linux
         return
     need = n * MEMORY_PER_DISC
     if need > total:
-        raise InputError(f"n={n} discs: generating them needs about {need / 1e9:.3g} GB, more than this machine's "
+        raise InputError(f"{name}={n} discs: generating them needs about {need / 1e9:.3g} GB, more than this machine's "
                          f"{total / 1e9:.3g} GB; allowed: at most {total // MEMORY_PER_DISC} discs here")
 
 
@@ -453,7 +454,7 @@ def random_packing(
     (mean, max, relative to r̄). Same seed, same packing.
     """
     n = positive_int("n", n)
-    _fits_in_memory(n)
+    check_memory(n)
     width = positive("width", width)
     height = positive("height", height)
     method = choice("method", method, METHODS)

@@ -11,7 +11,7 @@ import numpy as np
 from brittle import checks
 from brittle.dem.bonds import BROKEN_TENSILE, baseline_stiffness, install_bonds
 from brittle.dem.material import Material
-from brittle.dem.packing import random_packing
+from brittle.dem.packing import check_memory, random_packing
 from brittle.dem.simulation import Simulation
 
 UCS_PARTICLES = 13097
@@ -28,6 +28,7 @@ UCS_MATERIAL = Material(E=30e9, nu=0.22, rho=2500.0, tensile_strength=3e6, cohes
 
 def ucs_pack(n: int = UCS_PARTICLES, seed: int = 1):
     """The uniaxial pack with n discs at the paper's packing density (box scaled with sqrt(n))."""
+    check_memory(checks.positive_int("particles", n, minimum=2), "particles")
     s = math.sqrt(n / UCS_PARTICLES)
     return random_packing(n, UCS_WIDTH * s, UCS_HEIGHT * s, rmin=UCS_RMIN, rmax=UCS_RMAX, seed=seed)
 
@@ -89,6 +90,9 @@ class Specimen:
         return (1.0 - (2.0 if self.double else 1.0) * self.notch) * self.width
 
 
+MIN_DISCS = 20  # a notched specimen needs a ligament of several discs
+
+
 def notch_bonds(x, y, bonds, height: float, length: float) -> np.ndarray:
     """Bonds whose segment crosses the line y = H/2 at x < length."""
     yi, yj = y[bonds.i] - 0.5 * height, y[bonds.j] - 0.5 * height
@@ -108,7 +112,12 @@ def notched_tension(radius: float, model: str = "softening", *, gf: float | None
     k = checks.positive_int("copies", s.copies)
     material = replace(material, thickness=material.thickness / k,
                        fracture_energy=material.fracture_energy if gf is None else checks.positive("gf", gf))
-    n = int(round(s.area_fraction * s.width * s.height / (np.pi * radius**2 * (1 + s.spread**2))))
+    n_for_unit_radius = s.area_fraction * s.width * s.height / (np.pi * (1 + s.spread**2))
+    n = int(round(n_for_unit_radius / radius**2))
+    if n < MIN_DISCS:
+        raise checks.InputError(f"radius={radius!r} m leaves {n} discs in the {s.width:g} x {s.height:g} m specimen; "
+                                f"allowed: a radius that gives at least {MIN_DISCS} discs (at most "
+                                f"{math.sqrt(n_for_unit_radius / MIN_DISCS):.3g} m)")
     pitch = s.width + 4.0 * radius  # copies never touch: no bonds or contacts between them
     packs = [random_packing(n, s.width, s.height, radius=radius, std=s.spread * radius, seed=seed + 1000 * c)
              for c in range(k)]
