@@ -214,6 +214,9 @@ def radius_for_area_fraction(n, width, height, fraction=1.0) -> float:
     return math.sqrt(positive("fraction", fraction) * area / (n * math.pi))
 
 
+# the densest packing random_packing is asked for: above 1 discs must overlap, and at 1.5
+# they overlap by a large part of their radius
+MAX_AREA_FRACTION = 1.5
 # peak memory of random_packing per disc [bytes] (measured at 20 000 discs: 8.0 kB)
 MEMORY_PER_DISC = 8_000
 
@@ -470,6 +473,12 @@ def random_packing(
         )
     rng = np.random.default_rng(positive_int("seed", seed, minimum=0))
     r = sample_radii(n, radius, std, values=radii, rmin=rmin, rmax=rmax, seed=rng)
+    fraction = float(np.pi * np.sum(r ** 2) / (width * height))
+    if fraction > MAX_AREA_FRACTION:
+        raise InputError(f"n={n} discs of these radii (mean {r.mean():.4g} m) cover {fraction:.3g} of the "
+                         f"{width:g} x {height:g} m box; allowed: an area fraction of at most "
+                         f"{MAX_AREA_FRACTION:g} (beyond it discs overlap by a large part of their radius): fewer "
+                         "or smaller discs, or a larger box")
     if r.max() > 0.5 * min(width, height):
         raise InputError(
             f"largest radius {r.max():g} does not fit the box {width:g}×{height:g}: "

@@ -44,6 +44,7 @@ CASES = [
     (["gf", "--radius", "5", "--synthetic-gf", "60", "--out", "{tmp}/g"], 2,
      ["radius=5.0 m leaves 0 discs", "at most"]),
     (["ucs", "--workers", "0", "--particles", "300", "--out", "{tmp}/u"], 2, ["workers=0"]),
+    (["run", "{tmp}/dense.toml", "--out", "{tmp}/d"], 2, ["cover 11.9 of the", "at most 1.5"]),
     (["run", "{tmp}/gap.toml", "--out", "{tmp}/g"], 2, ["gap=1.0 m is more than the discs' mean diameter"]),
     (["run", "{tmp}/static.toml", "--checkpoint-every", "2", "--out", "{tmp}/s"], 2,
      ["--checkpoint-every applies to [run] mode = \"dynamic\" only"]),
@@ -64,8 +65,10 @@ def scenes(tmp_path: Path) -> None:
                                ("fast", 'type = "velocity", value = -1e4', dynamic.format(every=50)),
                                ("viscous", 'type = "pressure", value = 1e6',
                                 dynamic.format(every=2) + ", viscous_damping = 1e8"),
-                               ("gap", 'type = "pressure", value = 1e6', 'mode = "static"}\nbonds = {gap = 1.0')):
-        (tmp_path / f"{name}.toml").write_text(f'{PACKING}\nmaterial = {{E = 30e9}}\nplatens = {{model = "rigid"}}\n'
+                               ("gap", 'type = "pressure", value = 1e6', 'mode = "static"}\nbonds = {gap = 1.0'),
+                               ("dense", 'type = "pressure", value = 1e6', 'mode = "static"')):
+        packing = PACKING.replace("n = 300", "n = 5000") if name == "dense" else PACKING
+        (tmp_path / f"{name}.toml").write_text(f'{packing}\nmaterial = {{E = 30e9}}\nplatens = {{model = "rigid"}}\n'
                                                f"loading = {{{loading}}}\nrun = {{{run}}}\n")
 
 
