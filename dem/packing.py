@@ -473,17 +473,17 @@ def random_packing(
         )
     rng = np.random.default_rng(positive_int("seed", seed, minimum=0))
     r = sample_radii(n, radius, std, values=radii, rmin=rmin, rmax=rmax, seed=rng)
+    if r.max() > 0.5 * min(width, height):
+        raise InputError(
+            f"largest radius {r.max():g} does not fit the box {width:g}×{height:g}: "
+            f"radii must be <= {0.5 * min(width, height):g}"
+        )
     fraction = float(np.pi * np.sum(r ** 2) / (width * height))
     if fraction > MAX_AREA_FRACTION:
         raise InputError(f"n={n} discs of these radii (mean {r.mean():.4g} m) cover {fraction:.3g} of the "
                          f"{width:g} x {height:g} m box; allowed: an area fraction of at most "
                          f"{MAX_AREA_FRACTION:g} (beyond it discs overlap by a large part of their radius): fewer "
                          "or smaller discs, or a larger box")
-    if r.max() > 0.5 * min(width, height):
-        raise InputError(
-            f"largest radius {r.max():g} does not fit the box {width:g}×{height:g}: "
-            f"radii must be <= {0.5 * min(width, height):g}"
-        )
     if method == "uniform":
         u, v = rng.random(n), rng.random(n)
     else:
