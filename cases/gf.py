@@ -49,6 +49,8 @@ from brittle.lab.fracture_energy import (
 )
 from brittle.lab.specimens import Specimen
 
+N_TRIALS = 5  # trials in a range, or around the scouted or synthetic G_f
+
 
 def add_parser(sub):
     p = command(sub, "gf", run, sweep=True, help="back-analysis of the fracture energy G_f",
@@ -58,8 +60,8 @@ def add_parser(sub):
     src.add_argument("--synthetic-gf", type=float, help="make the experiment by a run with this G_f (J/m^2)")
     p.add_argument("--trials", type=float, nargs="+", help="trial G_f values (J/m^2)")
     p.add_argument("--gf-range", type=float, nargs=2, metavar=("LO", "HI"), help="trial range (J/m^2)")
-    p.add_argument("--n-trials", type=int, default=5,
-                   help="trials in --gf-range, or around the scouted or synthetic G_f (default %(default)s)")
+    p.add_argument("--n-trials", type=int, default=None,
+                   help=f"trials in --gf-range, or around the scouted or synthetic G_f (default {N_TRIALS})")
     p.add_argument("--fit", choices=("linear", "quadratic"), default="quadratic",
                    help="least-squares fit of f(G_f) (default %(default)s)")
     p.add_argument("--bond-model", choices=BOND_MODELS, default="softening", help="default %(default)s")
@@ -72,22 +74,25 @@ def add_parser(sub):
     p.add_argument("--copies", type=int, default=SCENE["copies"],
                    help="independent packings averaged in one scene (default %(default)s)")
     p.add_argument("--seed", type=int, default=TRIAL_SEED, help="packing seed of the trials (default %(default)s)")
-    p.add_argument("--experiment-seed", type=int, default=EXPERIMENT_SEED,
-                   help="packing seed of the synthetic experiment (default %(default)s)")
+    p.add_argument("--experiment-seed", type=int, default=None,
+                   help=f"packing seed of the synthetic experiment (default {EXPERIMENT_SEED})")
     return p
 
 
-def trial_values(args, synthetic):
+def trial_values(args, synthetic, n_trials):
     if args.trials is not None and args.gf_range is not None:
         raise checks.InputError("trials and gf_range: give one of them")
+    if args.trials is not None and args.n_trials is not None:
+        raise checks.InputError(f"n_trials={args.n_trials} with trials={args.trials}: the trials are given, so "
+                                "--n-trials is not used; drop it")
     if args.trials is not None:
         return [checks.positive("trials", g) for g in args.trials]
     if args.gf_range is not None:
         lo, hi = (checks.positive("gf_range", g) for g in args.gf_range)
         if hi <= lo:
             raise checks.InputError(f"gf_range={args.gf_range!r}; allowed: LO < HI")
-        return [float(g) for g in np.geomspace(lo, hi, checks.positive_int("n_trials", args.n_trials, 2))]
-    return geometric_trials(synthetic, n=args.n_trials) if synthetic is not None else None
+        return [float(g) for g in np.geomspace(lo, hi, n_trials)]
+    return geometric_trials(synthetic, n=n_trials) if synthetic is not None else None
 
 
 def plot(path, res, curve: Curve):
@@ -118,6 +123,11 @@ def run(args) -> dict:
     t0 = time.perf_counter()
     if args.experiment is None and args.synthetic_gf is None:
         raise checks.InputError("no experiment: give --experiment CSV (a measured curve) or --synthetic-gf VALUE")
+    if args.experiment is not None and args.experiment_seed is not None:
+        raise checks.InputError(f"experiment_seed={args.experiment_seed} applies to --synthetic-gf only; "
+                                "--experiment reads a measured curve")
+    experiment_seed = EXPERIMENT_SEED if args.experiment_seed is None else args.experiment_seed
+    n_trials = checks.positive_int("n_trials", N_TRIALS if args.n_trials is None else args.n_trials, 2)
     specimen = replace(Specimen(), width=checks.positive("width", args.width),
                        height=checks.positive("height", args.height),
                        notch=args.notch,
@@ -126,15 +136,15 @@ def run(args) -> dict:
     common = dict(radius=checks.positive("radius", args.radius), model=args.bond_model, specimen=specimen)
     synthetic = None if args.synthetic_gf is None else checks.physical(
         "synthetic_gf", checks.positive("synthetic_gf", args.synthetic_gf), "fracture_energy")
-    trials = trial_values(args, synthetic)
+    trials = trial_values(args, synthetic, n_trials)
     if synthetic is None:
         curve = read_curve(args.experiment)
     else:
-        print(f"gf: synthetic experiment, G_f = {synthetic:g} J/m^2 on seed {args.experiment_seed}", file=sys.stderr)
-        curve = synthetic_experiment(partial(scene, seed=args.experiment_seed, **common), synthetic, velocity)
+        print(f"gf: synthetic experiment, G_f = {synthetic:g} J/m^2 on seed {experiment_seed}", file=sys.stderr)
+        curve = synthetic_experiment(partial(scene, seed=experiment_seed, **common), synthetic, velocity)
     res = back_analyse(curve, partial(scene, seed=args.seed, **common), velocity, trials,
                        degree=1 if args.fit == "linear" else 2, workers=args.workers, scheduler=args.scheduler,
-                       n_trials=args.n_trials, store=Path(args.out) / "runs")
+                       n_trials=n_trials, store=Path(args.out) / "runs")
     fit = res["fit"]
     out = Path(args.out)
     keys = ("gf", "work", "f", "peak_force", "curve_work", "residual_fraction")
@@ -156,7 +166,7 @@ def run(args) -> dict:
         "bond_model": args.bond_model, "scene": {**asdict(specimen), "radius": common["radius"],
                                                  "velocity": velocity, "trial_seed": args.seed},
         "experiment": args.experiment, "synthetic_gf": synthetic,
-        "experiment_seed": None if synthetic is None else args.experiment_seed,
+        "experiment_seed": None if synthetic is None else experiment_seed,
         "gf_error": None if synthetic is None else fit.gf / synthetic - 1.0,
         "scout": None if res["scout"] is None else {"gf": G_REF, "work": res["scout"]["work"]},
         "files": {k: str(v) for k, v in files.items()}, "wall_time": time.perf_counter() - t0,

@@ -5,8 +5,9 @@
 checkpoints every --checkpoint-every records and at the end, --resume from one). A
 checkpoint is one atomic file: the state, the scene's fingerprint (a checkpoint of
 another scene is refused, naming what differs; run-only settings such as steps may
-change) and the history (ledger rows, VTK frames), so that a resumed run's energy.csv and
-.pvd carry on from the whole run (its frames only where it writes into the same folder).
+change, and a resume says which did) and the history (ledger rows, VTK frames), so that
+a resumed run's energy.csv and .pvd carry on from the whole run (its frames only where it
+writes into the same folder).
 """
 from __future__ import annotations
 
@@ -39,10 +40,25 @@ def _plain(d):
 RUN_ID = "run_id"  # beside a run's VTK frames: which run wrote them
 
 
-def _checkpoint(sim, path: Path, rows, series, out: Path, run_id: str):
+def _checkpoint(sim, path: Path, rows, series, out: Path, run_id: str, settings: dict):
     """The run's state and its history (ledger rows, VTK frames, the folder they are in,
-    the run's id) as one atomic file."""
-    sim.save_checkpoint(path, {"rows": rows, "frames": series.frames, "out": str(out.resolve()), "run_id": run_id})
+    the run's id, its run-only settings) as one atomic file."""
+    sim.save_checkpoint(path, {"rows": rows, "frames": series.frames, "out": str(out.resolve()), "run_id": run_id,
+                               "settings": settings})
+
+
+def _changed_settings(history: dict, settings: dict, step: int) -> dict:
+    """The run-only settings a resume changes (name -> [checkpoint's, this run's]), said on
+    stderr; they may change, the scene may not (the fingerprint refuses that)."""
+    before = history.get("settings") or {}
+    changed = {k: [before[k], v] for k, v in settings.items() if k in before and before[k] != v}
+    if changed:
+        said = "; ".join(f"{k} {a} -> {b}" for k, (a, b) in changed.items())
+        print(f"run: resuming at step {step} with changed run-only settings: {said}", file=sys.stderr)
+    if step >= settings["steps"]:
+        print(f"run: the checkpoint is at step {step}, at or past steps = {settings['steps']}: nothing left to run",
+              file=sys.stderr)
+    return changed
 
 
 def _history(history, step: int, series, out: Path) -> tuple[list, str]:
@@ -101,10 +117,14 @@ def run(args) -> dict:
         rows, k = [], 0
         _clean_stale(out)
         run_id = uuid.uuid4().hex
-        if args.resume:
-            rows, run_id = _history(sim.load_checkpoint(args.resume), sim.dem.step_count, series, out)
-        write_text(series.folder / RUN_ID, run_id + "\n")
         steps, every = cfg.get("steps", 10_000), cfg.get("record_every", 1000)
+        settings = {"steps": steps, "record_every": every, "checkpoint_every": every_ck}
+        if args.resume:
+            history = sim.load_checkpoint(args.resume) or {}
+            rows, run_id = _history(history, sim.dem.step_count, series, out)
+            res["resumed"] = {"from": str(args.resume), "step": sim.dem.step_count,
+                              "changed": _changed_settings(history, settings, sim.dem.step_count)}
+        write_text(series.folder / RUN_ID, run_id + "\n")
         try:
             with tqdm(total=steps, initial=min(sim.dem.step_count, steps), desc="run", unit="step",
                       file=sys.stderr, mininterval=2.0) as bar:
@@ -116,14 +136,14 @@ def run(args) -> dict:
                     series.write(sim)
                     k += 1
                     if every_ck and k % every_ck == 0:
-                        _checkpoint(sim, out / "checkpoint.npz", rows, series, out, run_id)
+                        _checkpoint(sim, out / "checkpoint.npz", rows, series, out, run_id, settings)
         except (SimulationError, KeyboardInterrupt) as exc:  # keep what the run recorded, marked as stopped
             _write_records(out, rows, sim)
             stop = str(exc) if isinstance(exc, SimulationError) else "interrupted"
             write_json(out / "run.json", {**res, "stopped": stop, "steps": sim.dem.step_count})
             raise
         if every_ck:
-            _checkpoint(sim, out / "checkpoint.npz", rows, series, out, run_id)
+            _checkpoint(sim, out / "checkpoint.npz", rows, series, out, run_id, settings)
         _write_records(out, rows, sim)
         res.update(sim.energy(), steps=sim.dem.step_count, breaks=int(sim.dem.ev_count[0]))
     write_json(out / "run.json", res)

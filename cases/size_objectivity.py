@@ -11,7 +11,7 @@ from brittle import checks
 from brittle.atomic import write_json
 from brittle.cases.contract import command
 from brittle.lab.size_objectivity import RADII, VELOCITY, report, study, write_outputs
-from brittle.lab.specimens import MATERIAL, MODELS, Specimen
+from brittle.lab.specimens import MATERIAL, MODELS, Specimen, discs_for_radius
 
 
 def add_parser(sub):
@@ -36,6 +36,11 @@ def run(args) -> dict:
     material = replace(MATERIAL, fracture_energy=checks.positive("gf", args.gf))
     specimen = Specimen(width=checks.positive("width", args.width), height=checks.positive("height", args.height),
                         double=not args.single_notch)
+    for r in args.radii:  # the user's radii are in mm: a refusal says so
+        try:
+            discs_for_radius(checks.positive("radii", r) * 1e-3, specimen)
+        except checks.InputError as exc:
+            raise checks.InputError(f"radii: {r:g} mm: {exc}") from None
     res = study([r * 1e-3 for r in args.radii], args.models, checks.positive("velocity", args.velocity),
                 specimen=specimen, material=material, seed=args.seed, local_damping=args.damping,
                 rate_check=not args.no_rate_check, workers=args.workers, scheduler=args.scheduler,

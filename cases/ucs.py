@@ -34,7 +34,7 @@ def add_parser(sub):
                         "two-parameter: ks/kn set for the material's nu, then one factor for E")
     p.add_argument("--confinement", type=float, default=0.0,
                    help="lateral pressure on both sides, Pa (a biaxial test; default 0: uniaxial)")
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--seed", type=int, default=None, help="packing seed of a single run (default 1)")
     p.add_argument("--seeds", type=int, nargs="+",
                    help="an ensemble of packing seeds instead of --seed: per-seed table and statistics "
                         "(out/ensemble.md, .json; each seed's files in out/seed_S)")
@@ -57,8 +57,12 @@ def run(args) -> dict:
     if args.platen_friction is not None and args.platens == "none":
         raise checks.InputError(f"platen_friction={args.platen_friction!r} applies to steel platens only "
                                 "(--platens steel); without platens the ends are set by --top")
+    if args.seed is not None and args.seeds:
+        raise checks.InputError(f"seed={args.seed} with seeds={args.seeds}: give one packing seed (--seed) or several "
+                                "(--seeds)")
     friction = 0.3 if args.platen_friction is None else args.platen_friction
-    kw = dict(particles=args.particles, platens=args.platens, strain_limit=args.strain_limit, seed=args.seed,
+    kw = dict(particles=args.particles, platens=args.platens, strain_limit=args.strain_limit,
+              seed=1 if args.seed is None else args.seed,
               local_damping=args.local_damping, platen_friction=friction, top=args.top,
               records=args.records, hold=args.hold, safety=args.safety, stiffness=args.stiffness,
               confinement=args.confinement)

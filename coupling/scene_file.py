@@ -74,6 +74,11 @@ SCHEMA = {
 }
 
 
+# [run] keys and the modes that use them; any other mode refuses them
+RUN_ONLY = ((("steps", "record_every"), ("dynamic",)), (("tol",), ("relax",)),
+            (("local_damping", "viscous_damping", "safety"), ("relax", "dynamic")))
+
+
 def _check(section, key, value, where):
     typ, lo, hi, unit = SCHEMA[section][key]
     name = f"{where}: [{section}] {key}"
@@ -149,12 +154,21 @@ def scene_from_file(path) -> tuple[Scene, dict]:
     model = pl.pop("model", "fe-static")
     if model == "none":
         _unused("platens", pl, tuple(pl), "with model = \"none\"")
+    elif model == "rigid":
+        _unused("platens", pl, ("E", "nu", "elements_along_width"),
+                "by a rigid platen (a body of mass rho x thickness x width, no mesh)")
+    run = cfg.get("run", {})
+    mode = run.get("mode", "static")
+    for keys, why in RUN_ONLY:
+        if mode not in why:
+            _unused("run", run, keys, f"by mode = {mode!r} (only by {' and '.join(why)})")
     load = cfg.get("loading", {})
+    if mode == "static":
+        _unused("loading", load, ("ramp_steps", "ramp_time"), "by mode = 'static' (one solve under the full load)")
     kind = load.get("type", "pressure")
     value = load.get("value", 1e6)
     loading = (Pressure if kind == "pressure" else Velocity)(value, load.get("ramp_steps", 0),
                                                              load.get("ramp_time", 0.0))
-    run = cfg.get("run", {})
     iface = cfg.get("interface", {})
     scene = Scene(_packing(cfg["packing"], Path(path).parent), mat, stiffness=bonds.get("stiffness", "baseline"),
                   calibration=bonds.get("calibration", 1.0), shear_calibration=bonds.get("shear_calibration", 1.0),

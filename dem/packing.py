@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,7 +35,11 @@ def _jsonable(obj):
 
 @dataclass(eq=False)
 class Packing:
-    """Discs (x, y, r) in the box [0, width]×[0, height]; ``info`` says how they were made."""
+    """Discs (x, y, r) in the box [0, width]×[0, height]; ``info`` says how they were made.
+
+    Every centre lies in the box (a disc may reach past a wall by less than its radius,
+    as soft-wall packings do); a centre outside it is refused, naming the disc.
+    """
 
     x: np.ndarray
     y: np.ndarray
@@ -47,6 +52,12 @@ class Packing:
         self.x, self.y, self.r = as_discs(self.x, self.y, self.r)
         self.width = positive("width", self.width)
         self.height = positive("height", self.height)
+        out = np.flatnonzero((self.x < 0.0) | (self.x > self.width) | (self.y < 0.0) | (self.y > self.height))
+        if out.size:
+            k = int(out[0])
+            raise InputError(f"disc {k} at (x={self.x[k]:g}, y={self.y[k]:g}) m lies outside the box "
+                             f"[0, {self.width:g}] x [0, {self.height:g}] m ({out.size} discs outside); allowed: "
+                             "centres inside the box (give the box that holds the discs)")
 
     @property
     def n(self) -> int:
@@ -146,14 +157,28 @@ class Packing:
         """Read a packing written by ``save`` (.npz or .csv); malformed CSV lines are refused by number."""
         path = Path(path)
         kind = choice("path suffix", path.suffix.lower(), (".npz", ".csv"))
-        if kind == ".npz":
-            with np.load(path, allow_pickle=False) as z:
-                missing = {"x", "y", "r", "width", "height"} - set(z.files)
-                if missing:
-                    raise InputError(f"{path}: arrays {sorted(missing)} missing; required x, y, r, width, height")
-                info = json.loads(str(z["info"])) if "info" in z.files else {}
-                return cls(z["x"], z["y"], z["r"], float(z["width"]), float(z["height"]), info)
-        return cls(*_read_csv(path))
+        if not path.is_file():
+            raise InputError(f"packing file {path} " + ("is a folder" if path.is_dir() else "does not exist"))
+        fields = (_read_npz if kind == ".npz" else _read_csv)(path)
+        try:
+            return cls(*fields)
+        except InputError as exc:
+            raise InputError(f"{path}: {exc}") from None
+
+
+def _read_npz(path: Path):
+    """The arrays of ``Packing.save``'s .npz; a file that is not one is refused by name."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = {"x", "y", "r", "width", "height"} - set(z.files)
+            if missing:
+                raise InputError(f"{path}: arrays {sorted(missing)} missing; required x, y, r, width, height")
+            info = json.loads(str(z["info"])) if "info" in z.files else {}
+            return z["x"], z["y"], z["r"], float(z["width"]), float(z["height"]), info
+    except InputError:
+        raise
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:  # JSONDecodeError is a ValueError
+        raise InputError(f"{path}: not a packing .npz written by brittle ({type(exc).__name__}: {exc})") from None
 
 
 def _read_csv(path: Path):
@@ -162,7 +187,11 @@ def _read_csv(path: Path):
     info = {}
     header = False
     rows = []
-    for lineno, line in enumerate(path.read_text().splitlines(), start=1):
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text file in UTF-8; a CSV packing is text (x,y,r lines)") from None
+    for lineno, line in enumerate(text.splitlines(), start=1):
         s = line.strip()
         if not s:
             continue
@@ -221,16 +250,18 @@ MAX_AREA_FRACTION = 1.5
 MEMORY_PER_DISC = 8_000
 
 
-def check_memory(n: int, name: str = "n") -> None:
+def check_memory(n: int, name: str = "n", said: str | None = None) -> None:
     """Refuse a packing of n discs whose generation would not fit in this machine's memory
-    (`name`: the parameter the user gave n by)."""
+    (`name`: the parameter the user gave n by; `said`: how the refusal names it instead,
+    when the user gave another quantity, e.g. a radius)."""
     try:
         total = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError, AttributeError):  # pragma: no cover - not on Linux
         return
     need = n * MEMORY_PER_DISC
     if need > total:
-        raise InputError(f"{name}={n} discs: generating them needs about {need / 1e9:.3g} GB, more than this machine's "
+        raise InputError(f"{said or f'{name}={n} discs'}: generating them needs about {need / 1e9:.3g} GB, more "
+                         f"than this machine's "
                          f"{total / 1e9:.3g} GB; allowed: at most {total // MEMORY_PER_DISC} discs here")
 
 

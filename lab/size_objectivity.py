@@ -42,7 +42,7 @@ from brittle.coupling.output import write_csv
 from brittle.dem.bonds import BROKEN_SHEAR, BROKEN_TENSILE
 from brittle.dem.layout import BANK, D_FRAC
 from brittle.dem.material import Material
-from brittle.lab.specimens import MATERIAL, MODELS, Specimen, notched_tension
+from brittle.lab.specimens import MATERIAL, MODELS, Specimen, discs_for_radius, notched_tension
 from brittle.sweep import sweep
 
 RADII = (80e-3, 40e-3, 20e-3)
@@ -171,6 +171,8 @@ def study(radii=RADII, models=tuple(MODELS), velocity: float = VELOCITY, *, spec
     """Every (model, radius) at `velocity`, and with rate_check every model on the coarsest
     radius at velocity/2. Returns rows and rate_check rows (the coarsest at v and v/2)."""
     radii = sorted((checks.positive("radius", r) for r in radii), reverse=True)
+    for r in radii:  # every resolution refused now, not after the coarser ones ran
+        discs_for_radius(r, specimen)
     for m in models:
         checks.choice("model", m, tuple(MODELS))
     common = dict(specimen=specimen, material=material, seed=seed, local_damping=local_damping)

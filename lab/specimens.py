@@ -101,6 +101,20 @@ def notch_bonds(x, y, bonds, height: float, length: float) -> np.ndarray:
     return cross & (xc < length)
 
 
+def discs_for_radius(radius: float, specimen: Specimen) -> int:
+    """Discs of one packing of the specimen at mean radius r: n = φ W H / (π r² (1 + s²)),
+    s the radius spread; refused (naming the radius) below MIN_DISCS or beyond memory."""
+    s = specimen
+    n_for_unit_radius = s.area_fraction * s.width * s.height / (np.pi * (1 + s.spread**2))
+    n = int(round(n_for_unit_radius / checks.positive("radius", radius) ** 2))
+    if n < MIN_DISCS:
+        raise checks.InputError(f"radius={radius!r} m leaves {n} discs in the {s.width:g} x {s.height:g} m specimen; "
+                                f"allowed: a radius that gives at least {MIN_DISCS} discs (at most "
+                                f"{math.sqrt(n_for_unit_radius / MIN_DISCS):.3g} m)")
+    check_memory(n * s.copies, said=f"radius={radius!r} m gives {n * s.copies} discs")
+    return n
+
+
 def notched_tension(radius: float, model: str = "softening", *, gf: float | None = None,
                     specimen: Specimen = Specimen(), material: Material = MATERIAL, seed: int = 1,
                     local_damping: float | None = None):
@@ -112,12 +126,7 @@ def notched_tension(radius: float, model: str = "softening", *, gf: float | None
     k = checks.positive_int("copies", s.copies)
     material = replace(material, thickness=material.thickness / k,
                        fracture_energy=material.fracture_energy if gf is None else checks.positive("gf", gf))
-    n_for_unit_radius = s.area_fraction * s.width * s.height / (np.pi * (1 + s.spread**2))
-    n = int(round(n_for_unit_radius / radius**2))
-    if n < MIN_DISCS:
-        raise checks.InputError(f"radius={radius!r} m leaves {n} discs in the {s.width:g} x {s.height:g} m specimen; "
-                                f"allowed: a radius that gives at least {MIN_DISCS} discs (at most "
-                                f"{math.sqrt(n_for_unit_radius / MIN_DISCS):.3g} m)")
+    n = discs_for_radius(radius, s)
     pitch = s.width + 4.0 * radius  # copies never touch: no bonds or contacts between them
     packs = [random_packing(n, s.width, s.height, radius=radius, std=s.spread * radius, seed=seed + 1000 * c)
              for c in range(k)]

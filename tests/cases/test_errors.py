@@ -51,6 +51,17 @@ CASES = [
     (["run", "{tmp}/fast.toml", "--out", "{tmp}/f"], 4,
      ["prescribed velocity 1e+04 m/s", "lower the loading velocity"]),
     (["run", "{tmp}/viscous.toml", "--out", "{tmp}/v"], 4, ["viscous damping 1e+08 1/s", "> 2"]),
+    (["run", "{tmp}/rigid_e.toml", "--out", "{tmp}/r"], 2, ["[platens] E, nu: not used by a rigid platen"]),
+    (["run", "{tmp}/static_steps.toml", "--out", "{tmp}/s"], 2, ["[run] steps: not used by mode = 'static'"]),
+    (["run", "{tmp}/outside.toml", "--out", "{tmp}/o"], 2, ["outside.csv: disc 1 at (x=0.05", "outside the box"]),
+    (["run", "{tmp}/corrupt.toml", "--out", "{tmp}/c"], 2, ["corrupt.npz: not a packing .npz"]),
+    (["run", "{tmp}/folder.toml", "--out", "{tmp}/f"], 2, ["packing file", "is a folder"]),
+    (["gf", "--synthetic-gf", "60", "--trials", "50", "60", "--n-trials", "7", "--out", "{tmp}/g"], 2,
+     ["n_trials=7 with trials=[50.0, 60.0]", "not used"]),
+    (["gf", "--experiment", "{tmp}/a_file", "--experiment-seed", "3", "--out", "{tmp}/g"], 2,
+     ["experiment_seed=3 applies to --synthetic-gf only"]),
+    (["ucs", "--seed", "3", "--seeds", "1", "2", "--out", "{tmp}/u"], 2, ["seed=3 with seeds=[1, 2]"]),
+    (["size-objectivity", "--radii", "0.0005", "--out", "{tmp}/s"], 2, ["radii: 0.0005 mm: radius=5e-07 m", "GB"]),
 ]
 
 # a small scene in TOML's inline tables: 300 discs between rigid platens
@@ -66,10 +77,18 @@ def scenes(tmp_path: Path) -> None:
                                ("viscous", 'type = "pressure", value = 1e6',
                                 dynamic.format(every=2) + ", viscous_damping = 1e8"),
                                ("gap", 'type = "pressure", value = 1e6', 'mode = "static"}\nbonds = {gap = 1.0'),
-                               ("dense", 'type = "pressure", value = 1e6', 'mode = "static"')):
+                               ("dense", 'type = "pressure", value = 1e6', 'mode = "static"'),
+                               ("static_steps", 'type = "pressure", value = 1e6', 'mode = "static", steps = 10'),
+                               ("rigid_e", 'type = "pressure", value = 1e6', 'mode = "static"')):
         packing = PACKING.replace("n = 300", "n = 5000") if name == "dense" else PACKING
-        (tmp_path / f"{name}.toml").write_text(f'{packing}\nmaterial = {{E = 30e9}}\nplatens = {{model = "rigid"}}\n'
+        platens = '{model = "rigid", E = 2e11, nu = 0.3}' if name == "rigid_e" else '{model = "rigid"}'
+        (tmp_path / f"{name}.toml").write_text(f'{packing}\nmaterial = {{E = 30e9}}\nplatens = {platens}\n'
                                                f"loading = {{{loading}}}\nrun = {{{run}}}\n")
+    (tmp_path / "outside.csv").write_text("# width=0.01 height=0.01\nx,y,r\n0.005,0.005,0.001\n0.05,0.005,0.001\n")
+    (tmp_path / "corrupt.npz").write_bytes(b"PK\x03\x04 cut short")
+    (tmp_path / "folder.npz").mkdir()
+    for name in ("outside.csv", "corrupt.npz", "folder.npz"):
+        (tmp_path / f"{name.split('.')[0]}.toml").write_text(f'packing = {{file = "{name}"}}\n')
 
 
 @pytest.mark.parametrize("argv, status, words", CASES, ids=[" ".join(c[0][:2]) for c in CASES])

@@ -376,7 +376,7 @@ def test_single_disc_pressed_between_platens_relaxes():
 def test_isolated_disc_keeps_its_velocity(pack200):
     p = pack200
     far = Packing(np.append(p.x, 1.5 * p.width), np.append(p.y, 0.5 * p.height), np.append(p.r, p.r[0]),
-                  p.width, p.height)
+                  2.0 * p.width, p.height)  # a box that holds it, the platens as wide
     k = p.n
     faces = ((p.y - p.r).min(), (p.y + p.r).max())
     run = Scene(far, ROCK, platens=PlatenSpec(model="rigid"), loading=Pressure(1e6, ramp_steps=1000),
