@@ -8,6 +8,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -46,6 +47,23 @@ def atomic_path(path, suffix: str | None = None):
         with contextlib.suppress(FileNotFoundError):
             os.remove(tmp)
         raise
+
+
+# atomic_path's temporary names: "." + target name + "." + mkstemp's 8 characters + suffix
+_TEMPORARY = re.compile(r"^\.(?P<name>.+)\.[A-Za-z0-9_]{8}(?P<suffix>\.[^.]*)?$")
+
+
+def remove_temporaries(folder) -> int:
+    """Remove the temporary files that writes into `folder` left when the process was
+    killed before their rename (a file `.NAME.XXXXXXXX.SUFFIX` with NAME ending in
+    SUFFIX); returns how many. Run at the start of a run that writes there."""
+    removed = 0
+    for f in Path(folder).glob(".*"):
+        m = _TEMPORARY.match(f.name)
+        if f.is_file() and m and m["name"].endswith(m["suffix"] or ""):
+            f.unlink(missing_ok=True)
+            removed += 1
+    return removed
 
 
 def write_text(path, text: str) -> Path:

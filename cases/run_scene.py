@@ -19,7 +19,7 @@ import numpy as np
 from tqdm import tqdm
 
 from brittle import checks
-from brittle.atomic import write_json, write_text
+from brittle.atomic import remove_temporaries, write_json, write_text
 from brittle.cases.contract import command
 from brittle.coupling.output import VtkSeries, write_csv
 from brittle.coupling.scene_file import scene_from_file
@@ -84,12 +84,6 @@ def _history(history, step: int, series, out: Path) -> tuple[list, str]:
     return rows, run_id
 
 
-def _clean_stale(out: Path) -> None:
-    """Remove the temporary files an interrupted checkpoint write left behind (brittle.atomic)."""
-    for tmp in out.glob(".checkpoint.npz.*.npz"):
-        tmp.unlink(missing_ok=True)
-
-
 def _write_records(out: Path, rows, sim) -> None:
     if rows:
         keys = ["step", "time", *sim.energy()]  # the ledger's order
@@ -115,7 +109,8 @@ def run(args) -> dict:
     else:
         series = VtkSeries(out / "vtk")
         rows, k = [], 0
-        _clean_stale(out)
+        for folder in (out, series.folder):  # what a killed run's writes left half done
+            remove_temporaries(folder)
         run_id = uuid.uuid4().hex
         steps, every = cfg.get("steps", 10_000), cfg.get("record_every", 1000)
         settings = {"steps": steps, "record_every": every, "checkpoint_every": every_ck}

@@ -1,4 +1,6 @@
 """Scene files: checked key by key; bad ones are refused with the key and the range."""
+import json
+
 import pytest
 
 from brittle.cases.cli import main
@@ -125,10 +127,12 @@ def test_a_checkpoint_resumes_only_into_its_own_scene(tmp_path, write_file, caps
     assert main(["run", str(other), "--out", str(tmp_path / "b"), "--resume", str(ck)]) == 2
     err = capsys.readouterr().err
     assert "belongs to another scene" in err and "material.E 30000000000.0 -> 40000000000.0" in err
-    (first / ".checkpoint.npz.abc123.npz").write_bytes(b"half a file")  # an interrupted write
+    (first / ".checkpoint.npz.abc12345.npz").write_bytes(b"half a file")  # an interrupted write
     assert main(["run", str(write_file(dyn.format(steps=150), "c.toml")), "--out", str(first), "--resume",
-                 str(ck), "--checkpoint-every", "1"]) == 0
+                 str(ck), "--checkpoint-every", "1", "--json"]) == 0
     assert not list(first.glob(".*.npz"))
+    assert "with changed run-only settings: steps 100 -> 150" in capsys.readouterr().err
+    assert json.loads((first / "run.json").read_text())["resumed"]["changed"] == {"steps": [100, 150]}
     broken = tmp_path / "broken.npz"
     broken.write_bytes(ck.read_bytes()[:200])
     assert main(["run", str(tmp_path / "c.toml"), "--out", str(tmp_path / "d"), "--resume", str(broken)]) == 2
