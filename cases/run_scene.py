@@ -23,7 +23,7 @@ from brittle.atomic import remove_temporaries, write_json, write_text
 from brittle.cases.contract import command
 from brittle.coupling.output import VtkSeries, write_csv
 from brittle.coupling.scene_file import scene_from_file
-from brittle.dem.simulation import SimulationError
+from brittle.dem.simulation import STOPS, stop_reason
 
 
 def add_parser(sub):
@@ -132,10 +132,9 @@ def run(args) -> dict:
                     k += 1
                     if every_ck and k % every_ck == 0:
                         _checkpoint(sim, out / "checkpoint.npz", rows, series, out, run_id, settings)
-        except (SimulationError, KeyboardInterrupt) as exc:  # keep what the run recorded, marked as stopped
+        except STOPS as exc:  # keep what the run recorded, marked as stopped
             _write_records(out, rows, sim)
-            stop = str(exc) if isinstance(exc, SimulationError) else "interrupted"
-            write_json(out / "run.json", {**res, "stopped": stop, "steps": sim.dem.step_count})
+            write_json(out / "run.json", {**res, "stopped": stop_reason(exc), "steps": sim.dem.step_count})
             raise
         if every_ck:
             _checkpoint(sim, out / "checkpoint.npz", rows, series, out, run_id, settings)

@@ -44,6 +44,14 @@ class SimulationError(RuntimeError):
     """A run went unstable; the message says where and what to change."""
 
 
+STOPS = (SimulationError, KeyboardInterrupt)  # what ends a run early, its records kept
+
+
+def stop_reason(exc: BaseException) -> str:
+    """What a stopped run's record says: the watchdog's diagnosis, or 'interrupted'."""
+    return str(exc) if isinstance(exc, SimulationError) else "interrupted"
+
+
 @dataclass
 class BreakRecord:
     """Bond breaks in order: bond index, step, time [s], mode (1 tensile, 2 shear),

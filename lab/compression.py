@@ -38,6 +38,7 @@ from brittle.coupling.scene import Pressure, Scene, Velocity
 from brittle.dem import indices
 from brittle.dem.bonds import BROKEN_SHEAR
 from brittle.dem.material import Material
+from brittle.dem.simulation import STOPS, stop_reason
 from brittle.fem.reference import analytic_energy
 from brittle.lab.paper import PAPER, UCS_FRACTURE
 from brittle.lab.specimens import UCS_MATERIAL, UCS_PARTICLES, ucs_pack
@@ -234,46 +235,55 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
                disable=not progress, mininterval=2.0)
     k = moved = breaks = 0
     frame = False
-    while moved < total_steps:
-        todo = every
-        while todo > 0:
-            n = min(check, todo)
-            run.run(n)
-            moved += n
-            todo -= n
-            bar.update(n)
-            if hold:
-                h, breaks, settled = hold_until_calm(run, breaks, transit, calm, max_hold)
-                if h:
-                    held["holds"] += 1
-                    held["held_steps"] += h
-                    held["unsettled"] += not settled
-            stress = probe.stress()
-            if stress > peak[0]:
-                deg = indices.fracture_degree(run.dem.bonds.area, run.dem.bonds.state)
-                peak = (stress, probe.strain(), deg.total, run.dem.step_count)
-        e = run.energy()
-        rec = run.dem.breaks()
-        deg = indices.fracture_degree(run.dem.bonds.area, run.dem.bonds.state)
-        row = {"step": run.dem.step_count, "time": run.dem.time, "strain": probe.strain(),
-               "lateral_strain": probe.lateral_strain(), "stress": probe.stress(), "breaks": rec.bond.size,
-               "fracture_degree": deg.total, "fracture_degree_tensile": deg.tensile,
-               "fracture_degree_shear": deg.shear, **e}
-        rows.append(row)
-        frame = k % frame_every == 0
-        if row["stress"] < peak[0] and row["step"] > peak[3] and (p1 is None or strict is None):
-            through, cut = crack_state(run, box)
-            if p1 is None and cut:
-                p1 = {"row": row, "state": indices.fracture_state_of(run.dem, box=box, reference=True),
-                      "q": run.dem.q.copy(), "breaks": rec}
-                frame = True  # the report point is a frame
-            if strict is None and through:
-                strict = {"row": row, "state": indices.fracture_state_of(run.dem, box=box, reference=True)}
-        if series is not None and frame:
-            series.write(run)
-        k += 1
-        if p1 is not None and row["stress"] < 0.5 * peak[0]:
-            break  # through the peak, past P1 and below half the peak
+    try:
+        while moved < total_steps:
+            todo = every
+            while todo > 0:
+                n = min(check, todo)
+                run.run(n)
+                moved += n
+                todo -= n
+                bar.update(n)
+                if hold:
+                    h, breaks, settled = hold_until_calm(run, breaks, transit, calm, max_hold)
+                    if h:
+                        held["holds"] += 1
+                        held["held_steps"] += h
+                        held["unsettled"] += not settled
+                stress = probe.stress()
+                if stress > peak[0]:
+                    deg = indices.fracture_degree(run.dem.bonds.area, run.dem.bonds.state)
+                    peak = (stress, probe.strain(), deg.total, run.dem.step_count)
+            e = run.energy()
+            rec = run.dem.breaks()
+            deg = indices.fracture_degree(run.dem.bonds.area, run.dem.bonds.state)
+            row = {"step": run.dem.step_count, "time": run.dem.time, "strain": probe.strain(),
+                   "lateral_strain": probe.lateral_strain(), "stress": probe.stress(), "breaks": rec.bond.size,
+                   "fracture_degree": deg.total, "fracture_degree_tensile": deg.tensile,
+                   "fracture_degree_shear": deg.shear, **e}
+            rows.append(row)
+            frame = k % frame_every == 0
+            if row["stress"] < peak[0] and row["step"] > peak[3] and (p1 is None or strict is None):
+                through, cut = crack_state(run, box)
+                if p1 is None and cut:
+                    p1 = {"row": row, "state": indices.fracture_state_of(run.dem, box=box, reference=True),
+                          "q": run.dem.q.copy(), "breaks": rec}
+                    frame = True  # the report point is a frame
+                if strict is None and through:
+                    strict = {"row": row, "state": indices.fracture_state_of(run.dem, box=box, reference=True)}
+            if series is not None and frame:
+                series.write(run)
+            k += 1
+            if p1 is not None and row["stress"] < 0.5 * peak[0]:
+                break  # through the peak, past P1 and below half the peak
+    except STOPS as exc:  # keep the curve so far, marked as stopped
+        bar.close()
+        if out:
+            write_series(Path(out), rows)
+            write_json(Path(out) / "ucs.json", {"stopped": stop_reason(exc), "steps": int(run.dem.step_count),
+                                                "particles": int(pack.n), "seed": seed, "records": len(rows),
+                                                "peak_stress_so_far": float(peak[0])})
+        raise
     if series is not None and not frame:
         series.write(run)  # and the last state
     bar.close()
@@ -357,11 +367,17 @@ def _to_mohr_coulomb(angle, theta):
     return None if angle is None else abs(to_horizontal(angle) - theta)
 
 
+def write_series(out: Path, rows) -> None:
+    """The records (one row each: step, time, strain, stress, fracture degree, ledger) as
+    ucs_series.csv."""
+    if rows:
+        write_csv(out / "ucs_series.csv", {k: [r[k] for r in rows] for k in rows[0]})
+
+
 def write_outputs(out: Path, run, rows, p1, res, box):
     from brittle.lab import figures as fp
 
-    keys = list(rows[0])
-    write_csv(out / "ucs_series.csv", {k: [r[k] for r in rows] for k in keys})
+    write_series(out, rows)
     rec = p1["breaks"] if p1 is not None else run.dem.breaks()
     q = p1["q"] if p1 is not None else run.dem.q
     b = run.dem.bonds

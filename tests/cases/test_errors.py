@@ -153,3 +153,26 @@ def test_ctrl_c_ends_a_run_with_130_and_no_traceback(tmp_path):
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130
     assert "interrupted" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("stop, status", [(SimulationError("unstable at step 99: kinetic energy blew up"), 4),
+                                          (KeyboardInterrupt(), 130)], ids=["unstable", "ctrl-c"])
+def test_a_stopped_uniaxial_run_keeps_its_curve_marked_as_stopped(stop, status, tmp_path, monkeypatch, capsys):
+    from brittle.coupling.scene import CoupledRun
+
+    calls = []
+    plain = CoupledRun.energy
+
+    def stopping(self):  # the ledger is read once a record: the run stops at the tenth
+        calls.append(1)
+        if len(calls) == 10:
+            raise stop
+        return plain(self)
+
+    monkeypatch.setattr(CoupledRun, "energy", stopping)
+    out = tmp_path / "u"
+    assert cli.main(["ucs", "--particles", "300", "--records", "100", "--out", str(out)]) == status
+    rec = json.loads((out / "ucs.json").read_text())
+    assert rec["stopped"] == (str(stop) if status == 4 else "interrupted") and rec["records"] > 0
+    rows = (out / "ucs_series.csv").read_text().splitlines()
+    assert rows[0].startswith("step,time,strain,") and len(rows) == 1 + rec["records"]
