@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,16 @@ PHYSICAL = {"E": (1e6, 1e13, "Pa"), "rho": (1.0, 1e5, "kg/m^3"), "thickness": (1
 
 class InputError(ValueError):
     """Bad input: the message names the parameter, the value and the allowed range."""
+
+
+class BrittleWarning(UserWarning):
+    """Input that runs but is suspect (the measure that tripped it in the message); the
+    command line prints each on one line and lists them under "warnings" in --json."""
+
+
+def warn(message: str) -> None:
+    """Warn the user (BrittleWarning) about the caller's input."""
+    warnings.warn(message, BrittleWarning, stacklevel=3)
 
 
 def finite(name: str, value) -> float:

@@ -23,6 +23,7 @@ import importlib
 import json
 import sys
 import time
+import warnings
 
 from brittle import checks
 from brittle.checks import InputError
@@ -79,19 +80,32 @@ def _failure(exc: BaseException) -> tuple[int, str]:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     t0 = time.perf_counter()
-    try:
-        if args.out:
-            checks.writable_folder("out", args.out)
-        if hasattr(args, "workers"):
-            checks.positive_int("workers", args.workers)
-        result = args.func(args)
-    except (Exception, KeyboardInterrupt) as exc:
-        if getattr(args, "debug", False):
-            raise
-        status, line = _failure(exc)
-        print(f"brittle {args.command}: error: {line}", file=sys.stderr)
-        return status
+    said = []
+
+    def show(message, category, *_, **__):  # one line each, as they come, and kept for --json
+        if issubclass(category, checks.BrittleWarning):
+            said.append(str(message))
+            print(f"brittle {args.command}: warning: {message}", file=sys.stderr)
+        else:
+            plain(message, category, *_, **__)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", checks.BrittleWarning)
+        plain, warnings.showwarning = warnings.showwarning, show
+        try:
+            if args.out:
+                checks.writable_folder("out", args.out)
+            if hasattr(args, "workers"):
+                checks.positive_int("workers", args.workers)
+            result = args.func(args)
+        except (Exception, KeyboardInterrupt) as exc:
+            if getattr(args, "debug", False):
+                raise
+            status, line = _failure(exc)
+            print(f"brittle {args.command}: error: {line}", file=sys.stderr)
+            return status
     result.setdefault("wall_time", time.perf_counter() - t0)
+    result.setdefault("warnings", said)
     if getattr(args, "json", False):
         print(json.dumps(result, sort_keys=True))
     return 0

@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 from brittle.atomic import atomic_path, write_text
-from brittle.checks import InputError, choice, non_negative, positive, positive_int
+from brittle.checks import InputError, choice, non_negative, positive, positive_int, warn
 from brittle.dem.neighbours import NO_SKIP, as_discs, pairs_kernel, pairs_within
 
 DEFAULT_GAP_FRACTION = 0.05
@@ -248,6 +248,7 @@ def radius_for_area_fraction(n, width, height, fraction=1.0) -> float:
 MAX_AREA_FRACTION = 1.5
 # peak memory of random_packing per disc [bytes] (measured at 20 000 discs: 8.0 kB)
 MEMORY_PER_DISC = 8_000
+MAX_QUIET_OVERLAP = 0.5  # a largest overlap beyond this part of r̄ is warned of (the uniaxial pack: 0.16)
 
 
 def check_memory(n: int, name: str = "n", said: str | None = None) -> None:
@@ -531,6 +532,14 @@ def random_packing(
     order = morton_order(x, y, 2.0 * r.max())
     p = Packing(x[order], y[order], r[order], width, height)
     ov = p.overlap_stats()
+    if fmax > tol:
+        warn(f"random_packing: {n} discs at area fraction {fraction:.3g} not balanced after iterations={used} "
+             f"(largest force {fmax:.2g} r̄ > tol={tol:g}; mean overlap {ov['mean']:.2g} r̄): the packing is returned "
+             "as reached; more iterations, or a lower area fraction (discs jam near 0.84)")
+    elif ov["max"] > MAX_QUIET_OVERLAP:
+        warn(f"random_packing: {n} discs at area fraction {fraction:.3g} overlap by up to {ov['max']:.2g} of a mean "
+             f"radius (mean {ov['mean']:.2g}), more than {MAX_QUIET_OVERLAP:g}: bonds and contacts start far from "
+             "their rest lengths; a lower area fraction (discs jam near 0.84) gives a packing near contact")
     p.info = {
         "generator": "random_packing",
         "method": method,

@@ -176,3 +176,15 @@ def test_a_stopped_uniaxial_run_keeps_its_curve_marked_as_stopped(stop, status, 
     assert rec["stopped"] == (str(stop) if status == 4 else "interrupted") and rec["records"] > 0
     rows = (out / "ucs_series.csv").read_text().splitlines()
     assert rows[0].startswith("step,time,strain,") and len(rows) == 1 + rec["records"]
+
+
+def test_a_warning_is_one_line_and_listed_in_the_json(tmp_path, capsys):
+    """Input that runs but is suspect: one line on stderr as it comes, and in --json."""
+    scene = tmp_path / "squeezed.toml"
+    scene.write_text(PACKING.replace("n = 300", "n = 600").replace("radius = 0.55e-3", "radius = 0.5e-3")
+                     + '\nplatens = {model = "rigid"}\nrun = {mode = "static"}\n')
+    assert cli.main(["run", str(scene), "--out", str(tmp_path / "s"), "--json"]) == 0
+    out, err = capsys.readouterr()
+    (line,) = [w for w in err.splitlines() if "warning" in w]
+    assert line.startswith("brittle run: warning: random_packing: 600 discs at area fraction 1.18 overlap by up to")
+    assert json.loads(out.strip().splitlines()[-1])["warnings"] == [line.split("warning: ", 1)[1]]
