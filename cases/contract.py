@@ -11,8 +11,11 @@ takes the parsed arguments and returns a dict (cases.cli prints it with --json).
 from __future__ import annotations
 
 import argparse
+import re
 
 from brittle.sweep import default_workers
+
+NEGATIVE = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")  # a negative number, decimal or scientific
 
 
 def _options(out: str, sweep: bool) -> argparse.ArgumentParser:
@@ -37,4 +40,5 @@ def command(sub, name: str, func, *, help: str, description: str | None = None, 
     p = sub.add_parser(name, help=help, description=description or help,
                        parents=[_options(f"results/{name}" if out is None else out, sweep)])
     p.set_defaults(func=func)
+    p._negative_number_matcher = NEGATIVE  # "--confinement -1e6" is a value (Python 3.11 takes only -1, -.5)
     return p

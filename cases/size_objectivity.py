@@ -36,6 +36,8 @@ def run(args) -> dict:
     material = replace(MATERIAL, fracture_energy=checks.positive("gf", args.gf))
     specimen = Specimen(width=checks.positive("width", args.width), height=checks.positive("height", args.height),
                         double=not args.single_notch)
+    if args.damping is not None:
+        checks.in_range("damping", args.damping, 0.0, 1.0, hi_open=True)
     for r in args.radii:  # the user's radii are in mm: a refusal says so
         try:
             discs_for_radius(checks.positive("radii", r) * 1e-3, specimen)

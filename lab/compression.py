@@ -38,6 +38,7 @@ from brittle.coupling.scene import Pressure, Scene, Velocity
 from brittle.dem import indices
 from brittle.dem.bonds import BROKEN_SHEAR
 from brittle.dem.material import Material
+from brittle.dem.packing import check_memory
 from brittle.dem.simulation import STOPS, stop_reason
 from brittle.fem.reference import analytic_energy
 from brittle.lab.paper import PAPER, UCS_FRACTURE
@@ -90,13 +91,13 @@ def stiffness_factors(pack, material: Material, stiffness: str = "energy") -> di
             "shear_calibration": float(out["ratio"] / out["ratio_baseline"]), "shear_ratio": float(out["ratio"])}
 
 
-def build(pack, material, *, platens="none", strain_rate=STRAIN_RATE, ramp_fraction=0.05, alpha=1.0,
-          shear_calibration=1.0, platen_friction=0.3, local_damping=0.7, safety=0.8, skin=None,
-          platen_model="fe-dynamic", top="free", confinement=0.0):
-    """The loaded scene: top velocity v = strain_rate * H, ramped over ramp_fraction of the
-    time to 1000 microstrain; Cundall local damping (PFC's default 0.7 for quasi-static
-    tests; its dissipation is booked in the ledger); with confinement > 0 [Pa] a lateral
-    pressure on both side faces, ramped with the velocity (a biaxial test, Scene.confinement)."""
+def check_options(*, particles=UCS_PARTICLES, platens="none", top="free", confinement=0.0, strain_rate=STRAIN_RATE,
+                  strain_limit=1.2e-3, records=600, frames=12, platen_friction=0.3, local_damping=0.7,
+                  safety=0.8, calm=CALM_RATIO, max_hold=MAX_HOLD_TRANSITS, **_) -> None:
+    """Refuse, before any work, the options of run_ucs (and build) that no run could use, by
+    the user's names; ensembles and envelopes check their runs' options so before they
+    sweep. Other keywords are checked where they are used."""
+    check_memory(checks.positive_int("particles", particles, minimum=50), "particles")
     checks.choice("platens", platens, ("none", "steel"))
     checks.choice("top", top, ("free", "held"))
     confinement = checks.non_negative("confinement", confinement)
@@ -106,8 +107,28 @@ def build(pack, material, *, platens="none", strain_rate=STRAIN_RATE, ramp_fract
     if top != "free" and confinement > 0:
         raise checks.InputError(f"top={top!r} with confinement={confinement:g} Pa: a top disc held in x cannot carry "
                                 "its share of the lateral pressure; allowed: top='free'")
+    checks.positive("strain_rate", strain_rate)
+    checks.positive("strain_limit", strain_limit)
+    checks.positive_int("records", records)
+    checks.positive_int("frames", frames)
+    checks.non_negative("platen_friction", platen_friction)
+    checks.in_range("local_damping", local_damping, 0.0, 1.0, hi_open=True)
+    checks.in_range("safety", safety, 0.0, 1.0, lo_open=True)
+    checks.positive("calm", calm)
+    checks.positive_int("max_hold", max_hold)
+
+
+def build(pack, material, *, platens="none", strain_rate=STRAIN_RATE, ramp_fraction=0.05, alpha=1.0,
+          shear_calibration=1.0, platen_friction=0.3, local_damping=0.7, safety=0.8, skin=None,
+          platen_model="fe-dynamic", top="free", confinement=0.0):
+    """The loaded scene: top velocity v = strain_rate * H, ramped over ramp_fraction of the
+    time to 1000 microstrain; Cundall local damping (PFC's default 0.7 for quasi-static
+    tests; its dissipation is booked in the ledger); with confinement > 0 [Pa] a lateral
+    pressure on both side faces, ramped with the velocity (a biaxial test, Scene.confinement)."""
+    check_options(platens=platens, top=top, confinement=confinement, strain_rate=strain_rate,
+                  platen_friction=platen_friction, local_damping=local_damping, safety=safety)
     H = pack.extent[3] - pack.extent[1]
-    v = checks.positive("strain_rate", strain_rate) * H
+    v = strain_rate * H
     kw = dict(calibration=alpha, shear_calibration=shear_calibration, local_damping=local_damping, safety=safety,
               contacts=True, skin=skin, confinement=confinement)
     ramp = Velocity(-v, ramp_time=ramp_fraction * 1e-3 / strain_rate)  # in the run's own dt
@@ -205,13 +226,10 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     confinement > 0 [Pa] the sides carry that pressure (a biaxial test); peak_stress is then
     the axial stress sigma_1 at the peak."""
     t0 = time.perf_counter()
-    strain_limit = checks.positive("strain_limit", strain_limit)
-    records = checks.positive_int("records", records)
-    frames = checks.positive_int("frames", frames)
-    calm = checks.positive("calm", calm)
-    max_hold = checks.positive_int("max_hold", max_hold)
-    checks.positive("strain_rate", strain_rate)
-    pack = ucs_pack(checks.positive_int("particles", particles, minimum=50), seed)
+    check_options(particles=particles, platens=platens, top=top, confinement=confinement, strain_rate=strain_rate,
+                  strain_limit=strain_limit, records=records, frames=frames, platen_friction=platen_friction,
+                  local_damping=local_damping, safety=safety, calm=calm, max_hold=max_hold)
+    pack = ucs_pack(particles, seed)
     factors = stiffness_factors(pack, material, stiffness)
     run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=factors["alpha"],
                 shear_calibration=factors["shear_calibration"], local_damping=local_damping,

@@ -11,7 +11,7 @@ import numpy as np
 
 from brittle import checks
 from brittle.atomic import write_json, write_text
-from brittle.lab.compression import STRAIN_RATE, has_angle_at_p1, run_ucs, to_horizontal
+from brittle.lab.compression import STRAIN_RATE, check_options, has_angle_at_p1, run_ucs, to_horizontal
 from brittle.sweep import sweep
 
 SEED_COLUMNS = ("seed", "replica", "safety", "peak_stress", "strain_at_peak", "report_strain", "fracture_degree",
@@ -146,8 +146,7 @@ def ensemble(seeds, *, replicas=1, strain_rate=STRAIN_RATE, check_rate=False, wo
     replicas = checks.positive_int("replicas", replicas)
     if replicas > MAX_REPLICAS:
         raise checks.InputError(f"replicas={replicas} is above the allowed {MAX_REPLICAS}")
-    checks.in_range("safety", safety, 0.0, 1.0, lo_open=True)
-    strain_rate = checks.positive("strain_rate", strain_rate)
+    check_options(safety=safety, strain_rate=strain_rate, **kw)
     rates = (strain_rate, 0.5 * strain_rate) if check_rate else (strain_rate,)
     cases = [dict(kw, seed=s, replica=k, safety=replica_safety(safety, k), strain_rate=r,
                   out=(Path(out) / f"seed_{s}") if out and r == strain_rate and k == 0 else None)

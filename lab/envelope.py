@@ -18,7 +18,7 @@ import numpy as np
 
 from brittle import checks
 from brittle.atomic import write_json, write_text
-from brittle.lab.compression import STRAIN_RATE, has_angle_at_p1, run_ucs, to_horizontal
+from brittle.lab.compression import STRAIN_RATE, check_options, has_angle_at_p1, run_ucs, to_horizontal
 from brittle.lab.figures import finish
 from brittle.lab.specimens import UCS_MATERIAL
 from brittle.sweep import sweep
@@ -68,6 +68,8 @@ def envelope(seeds, confinements, *, workers=1, scheduler=None, out=None, strain
     if not seeds or len(set(seeds)) != len(seeds):
         raise checks.InputError(f"seeds={seeds!r}: give distinct packing seeds")
     conf = [checks.non_negative("confinement", c) for c in confinements]
+    for c in conf:  # every run's options, before any runs
+        check_options(strain_rate=strain_rate, confinement=c, **kw)
     if len(set(conf)) != len(conf) or len(conf) < 2:
         raise checks.InputError(f"confinements={list(confinements)!r}: give at least two different confinements")
     cases = [dict(kw, seed=s, confinement=c, strain_rate=strain_rate,

@@ -173,6 +173,8 @@ def study(radii=RADII, models=tuple(MODELS), velocity: float = VELOCITY, *, spec
     radii = sorted((checks.positive("radius", r) for r in radii), reverse=True)
     for r in radii:  # every resolution refused now, not after the coarser ones ran
         discs_for_radius(r, specimen)
+    if local_damping is not None:
+        checks.in_range("local_damping", local_damping, 0.0, 1.0, hi_open=True)
     for m in models:
         checks.choice("model", m, tuple(MODELS))
     common = dict(specimen=specimen, material=material, seed=seed, local_damping=local_damping)

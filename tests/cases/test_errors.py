@@ -62,6 +62,11 @@ CASES = [
      ["experiment_seed=3 applies to --synthetic-gf only"]),
     (["ucs", "--seed", "3", "--seeds", "1", "2", "--out", "{tmp}/u"], 2, ["seed=3 with seeds=[1, 2]"]),
     (["size-objectivity", "--radii", "0.0005", "--out", "{tmp}/s"], 2, ["radii: 0.0005 mm: radius=5e-07 m", "GB"]),
+    (["size-objectivity", "--damping", "2", "--out", "{tmp}/s"], 2, ["damping=2.0", "[0, 1)"]),
+    (["ucs", "--platens", "steel", "--platen-friction", "-1", "--out", "{tmp}/u"], 2, ["platen_friction=-1.0"]),
+    (["ucs", "--confinement", "-1e6", "--out", "{tmp}/u"], 2, ["confinement=-1000000.0 must be >= 0"]),
+    (["envelope", "--particles", "5", "--out", "{tmp}/e"], 2, ["particles=5", ">= 50"]),
+    (["ucs", "--seeds", "1", "2", "--local-damping", "1", "--out", "{tmp}/u"], 2, ["local_damping=1.0", "[0, 1)"]),
 ]
 
 # a small scene in TOML's inline tables: 300 discs between rigid platens
