@@ -40,17 +40,17 @@ from machine import load, revision, uptime  # noqa: E402
 from numba import njit  # noqa: E402
 
 from brittle.dem import kernels as kr  # noqa: E402
-from brittle.dem.layout import Controls  # noqa: E402
+from brittle.dem.layout import Controls, Threads  # noqa: E402
 from brittle.lab.specimens import UCS_PARTICLES, ucs_pack  # noqa: E402
 from brittle.lab.throughput import loaded_scene  # noqa: E402
 
 
 # ----- compiled loops around single kernels (no Python dispatch inside the timing) -----
 @njit(cache=True)
-def _loop_pair_step(n, step, ctrl, P, B, C, FR, EV, ledger, diag):
+def _loop_pair_step(n, step, ctrl, P, B, C, FR, EV, ledger, diag, TH):
     k0 = 0
     for s in range(n):
-        k0 = kr.pair_step(step + s, ctrl, P, B, C, FR, EV, ledger, diag, s == n - 1)
+        k0 = kr.pair_step(step + s, ctrl, P, B, C, FR, EV, ledger, diag, s == n - 1, TH)
     return k0
 
 
@@ -67,9 +67,9 @@ def _loop_contacts(n, ctrl, P, C, ledger, diag):
 
 
 @njit(cache=True)
-def _loop_update(n, k0, ctrl, P, BC, B, FR, EV, ledger, diag):
+def _loop_update(n, k0, ctrl, P, BC, B, FR, EV, ledger, diag, TH):
     for s in range(n):
-        kr.update_step(k0, 1.0, ctrl, P, BC, B, FR, EV, ledger, diag, s == n - 1)
+        kr.update_step(k0, 1.0, ctrl, P, BC, B, FR, EV, ledger, diag, s == n - 1, TH)
 
 
 @njit(cache=True)
@@ -137,6 +137,8 @@ def profile(sim, steps: int, rounds: int = 5) -> dict:
     # the single-kernel loops run undamped, without gravity or a ramp, as the bench scene
     ctrl = Controls(dt, 0, 0.0, 0.0, 0.0, 0.0, mu, np.inf, np.inf)
     k0 = int(sim.ev_count[0])
+    serial = Threads(1, np.zeros((0, 3, sim.n)), np.zeros((1, kr.ACC_SIZE)), np.zeros(0, np.int64),
+                     np.zeros(1, np.int64))  # the kernels one at a time, on one thread
 
     def arrays():
         P, BC, B, C, FR, EV = (_copy(t) for t in sim.kernel_args())
@@ -165,14 +167,14 @@ def profile(sim, steps: int, rounds: int = 5) -> dict:
 
     parts = {
         "pair_step": (_loop_pair_step, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, step, ctrl, P, B, C, FR,
-                                                                                         EV, L, D))),
+                                                                                         EV, L, D, serial))),
         "bond_forces": (_loop_bonds, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, step, ctrl, P, B, FR, EV,
                                                                                        L, D))),
         "lean_bonds": (_lean_bonds, lean(False)),
         "lean_bonds_checked": (_lean_bonds, lean(True)),
         "contact_forces": (_loop_contacts, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, ctrl, P, C, L, D))),
         "update_step": (_loop_update, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, k0, ctrl, P, BC, B, FR,
-                                                                                        EV, L, D))),
+                                                                                        EV, L, D, serial))),
         "integrate": (_loop_integrate, fresh(lambda P, BC, B, C, FR, EV, L, D: (steps, ctrl, P, BC, L, D))),
         "advance": (lambda t: t.advance(steps), twin),
         "rebuild_contacts_once": (lambda t: t.rebuild_contacts(), rebuild),
@@ -183,6 +185,7 @@ def profile(sim, steps: int, rounds: int = 5) -> dict:
 
 def timed_run(pack, steps: int) -> dict:
     sim = loaded_scene(pack)
+    sim.threads = 1  # per core (the threaded step: brittle bench --threads, bench/bench_scaling.py)
     sim.run(10)  # compile / load the cached kernels
     r0 = sim.rebuilds
     before = load()

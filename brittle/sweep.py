@@ -30,6 +30,7 @@ import pickle
 import sys
 from concurrent.futures import CancelledError, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 from tqdm import tqdm
@@ -39,6 +40,10 @@ from brittle.atomic import atomic_path
 from brittle.digest import code_digest, digest
 
 SINGLE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+THREADS_ENV = "BRITTLE_THREADS"  # the blocks of a run's threaded step (brittle.dem.simulation.default_threads)
+# settings in this process's environment that fix a run's result: every task carries them
+# (a cluster's workers do not share this environment) and a stored result is theirs only
+CARRIED_ENV = (THREADS_ENV,)
 CONNECT_TIMEOUT = "10s"  # to reach a dask scheduler
 ON_ERROR = ("raise", "keep")
 
@@ -109,7 +114,8 @@ def executor(workers: int = 1, scheduler: str | None = None):
         raise checks.InputError(f"scheduler={scheduler!r} needs dask.distributed: "
                                 "pip install 'brittle[dist]'") from None
     # a lost scheduler is reported once, by SweepError, not by the tracebacks dask logs
-    logs = [logging.getLogger(n) for n in list(logging.root.manager.loggerDict) if n.startswith("distributed")]
+    logs = [logging.getLogger(n) for n in ["distributed", "tornado", "asyncio", *logging.root.manager.loggerDict]
+            if n.startswith(("distributed", "tornado", "asyncio"))]
     levels = [log.level for log in logs]
     for log in logs:
         log.setLevel(logging.CRITICAL)
@@ -185,10 +191,11 @@ def run_tasks(ex, fn, items, *, weights=None, desc="runs", on_error="raise", sto
         raise checks.InputError(f"{desc}: nothing to run (empty sweep)")
     out = [None] * len(items)
     keys = [None] * len(items)
+    env = {k: os.environ[k] for k in CARRIED_ENV if k in os.environ}
     if store is not None:
         store = Path(store)
         store.mkdir(parents=True, exist_ok=True)
-        keys = [_digest(fn, item) for item in items]
+        keys = [_digest(fn, {"item": item, "env": env}) for item in items]
         for k, key in enumerate(keys):
             hit = _stored(store, key)
             if hit is not None:
@@ -196,7 +203,7 @@ def run_tasks(ex, fn, items, *, weights=None, desc="runs", on_error="raise", sto
     todo = [k for k in range(len(items)) if keys[k] is None or out[k] is None]
     order = sorted(todo, key=lambda k: -(weights[k] if weights is not None else 0))
     with tqdm(total=len(items), initial=len(items) - len(todo), desc=desc, file=sys.stderr, leave=False) as bar:
-        for k, fut in _outcomes(ex, fn, items, order):
+        for k, fut in _outcomes(ex, partial(_with_env, env, fn), items, order):
             exc = CancelledError() if fut.cancelled() else fut.exception()
             if exc is None:
                 out[k] = fut.result()
@@ -218,6 +225,12 @@ def run_tasks(ex, fn, items, *, weights=None, desc="runs", on_error="raise", sto
                     raise checks.InputError(f"{desc}: {r.message}")
                 raise SweepError(f"{desc}: the run for {r.item!r} failed: {r}")
     return out
+
+
+def _with_env(env: dict, fn, item):
+    """fn(item) with the carried settings `env` in the environment (CARRIED_ENV)."""
+    os.environ.update(env)
+    return fn(item)
 
 
 def _outcomes(ex, fn, items, order):

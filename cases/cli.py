@@ -27,7 +27,7 @@ import warnings
 
 from brittle import checks
 from brittle.checks import InputError
-from brittle.dem.simulation import SimulationError
+from brittle.dem.simulation import SimulationError, default_threads, using_threads
 from brittle.dem.static import MechanismError
 from brittle.sweep import SweepError
 
@@ -97,7 +97,9 @@ def main(argv=None) -> int:
                 checks.writable_folder("out", args.out)
             if hasattr(args, "workers"):
                 checks.positive_int("workers", args.workers)
-            result = args.func(args)
+            asked = getattr(args, "threads", None)
+            with using_threads(default_threads() if asked is None else asked, asked=asked is not None):
+                result = args.func(args)
         except (Exception, KeyboardInterrupt) as exc:
             if getattr(args, "debug", False):
                 raise

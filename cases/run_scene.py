@@ -55,6 +55,9 @@ def _changed_settings(history: dict, settings: dict, step: int) -> dict:
     if changed:
         said = "; ".join(f"{k} {a} -> {b}" for k, (a, b) in changed.items())
         print(f"run: resuming at step {step} with changed run-only settings: {said}", file=sys.stderr)
+    if "threads" in changed:
+        checks.warn(f"threads {changed['threads'][0]} -> {changed['threads'][1]}: the continuation is reproducible "
+                    "at the new count, but it is not the uninterrupted run at the old one")
     if step >= settings["steps"]:
         print(f"run: the checkpoint is at step {step}, at or past steps = {settings['steps']}: nothing left to run",
               file=sys.stderr)
@@ -100,7 +103,7 @@ def run(args) -> dict:
     out = Path(args.out)
     sim = scene.build()
     res = {"scene": str(args.scene), "mode": mode, "particles": sim.dem.n, "bonds": sim.dem.bonds.n,
-           "dt": sim.dt, "dt_crit": sim.dt_crit}
+           "dt": sim.dt, "dt_crit": sim.dt_crit, "threads": sim.dem.threads, "blocks": sim.dem.blocks}
     if mode == "static":
         res.update(_plain(sim.solve_static()))
     elif mode == "relax":
@@ -113,7 +116,7 @@ def run(args) -> dict:
             remove_temporaries(folder)
         run_id = uuid.uuid4().hex
         steps, every = cfg.get("steps", 10_000), cfg.get("record_every", 1000)
-        settings = {"steps": steps, "record_every": every, "checkpoint_every": every_ck}
+        settings = {"steps": steps, "record_every": every, "checkpoint_every": every_ck, "threads": sim.dem.threads}
         if args.resume:
             history = sim.load_checkpoint(args.resume) or {}
             rows, run_id = _history(history, sim.dem.step_count, series, out)

@@ -56,17 +56,17 @@ def platen_forces(ramp, last, ctrl, P, r, PL, I, mu_i, iout):
 
 
 @njit(**FAST)
-def coupled_advance(nsteps, step0, ctrl, P, BC, B, C, FR, EV, q_ref, base, ledger, diag, r, PL, I, mu_i, iout):
+def coupled_advance(nsteps, step0, ctrl, P, BC, B, C, FR, EV, TH, q_ref, base, ledger, diag, r, PL, I, mu_i, iout):
     """Up to nsteps coupled steps: dem's pair_step, platen_forces, dem's finish_step; returns
     (steps done, status) like dem's advance. PL: the platens (Platens), I: the interface
     contacts (coupling.interface.Interface), iout: the interface ledger."""
     for s in range(nsteps):
         step = step0 + s
         last = s == nsteps - 1
-        k0 = kr.pair_step(step, ctrl, P, B, C, FR, EV, ledger, diag, last)
+        k0 = kr.pair_step(step, ctrl, P, B, C, FR, EV, ledger, diag, last, TH)
         ramp = kr.ramp_factor(step, ctrl.ramp_steps)
         kinetic, work = platen_forces(ramp, last, ctrl, P, r, PL, I, mu_i, iout)
-        status = kr.finish_step(k0, ramp, last, ctrl, P, BC, B, FR, EV, q_ref, base, ledger, diag, kinetic,
+        status = kr.finish_step(k0, ramp, last, ctrl, P, BC, B, FR, EV, TH, q_ref, base, ledger, diag, kinetic,
                                 work)
         if status != kr.OK:
             return s + 1, status

@@ -304,7 +304,8 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
             PL = Platens(Particles(pl.q, pl.v, pl.f, pl.fr, pl.m),
                          Boundary(free_minv, bk, bp, pl.fixed, pl.vpres, pl.fext0, pl.fb_prev, pl.dx_prev),  # ramped
                          pl.q0, *pl.K_arrays, pl.dynamic, pl.ledger, pl.diag)
-            done, status = coupled_advance(n, sim.step_count, sim.controls(), P, BC, B, C, FR, EV, sim.q_ref,
+            done, status = coupled_advance(n, sim.step_count, sim.controls(), P, BC, B, C, FR, EV,
+                                           sim.thread_blocks(), sim.q_ref,
                                            self._energy_now(), sim.ledger, sim.diag, sim.r, PL, self._interface(),
                                            self.mu_i, self.iout)
             nsteps -= done

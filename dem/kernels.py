@@ -14,10 +14,15 @@ Ledger slots: W_EXT, D_* and BANK accumulate; U_*, KINETIC are the current value
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from brittle.dem.fracture import correct_breaks, drain_bank, release_consistency, separation_kink, softening_update
 from brittle.dem.layout import (  # noqa: F401
+    ACC_DEFERRED,
+    ACC_FORCE,
+    ACC_SIZE,
+    ACC_U_BOND,
+    ACC_U_CONTACT,
     BANK,
     BLOWUP,
     BLOWUP_FACTOR,
@@ -130,30 +135,21 @@ def _frictional(dn, us, dus, kn, ks, mu):
 
 
 @njit(**FAST)
-def bond_forces(P, B, model, mu, dt, step, measure, EV, ledger, diag):
-    """Add bond forces to P.f (P: Particles, B: BondArrays, EV: Events); break bonds that
-    reach their strength; broken bonds act
-    as frictional contacts with zero-force distance L0. Strengths as forces: tensile
-    f_t = sigma_t A_c, Mohr-Coulomb |Fs| < f_c - Fn tan(phi) with f_c = c A_c (Fn > 0 in
-    tension). The stored energies (ledger U_BOND, U_CONTACT) and the force sum (diag
-    SUM_PAIR_FORCE) are summed only when `measure` (dissipation is booked every step).
-    Every break is recorded:
-    ev_int[k] = (bond, step, mode), ev_flt[k] = (stored energy, x_mid, y_mid).
-    Model SOFTENING: tension softens linearly to the opening w_f = 2 G_f/sigma_t
-    (dem.fracture.softening_update), the bond separates at w_f (its release, less the
-    trapezoid's miss at the kink, dem.fracture.separation_kink, is returned by
-    dem.fracture.correct_breaks); shear stays brittle.
-    A bond that breaks at x_n is released at x_n: f holds the force after the release,
-    fr the force released (bond force minus the contact force that replaces it), so the
-    boundary work can integrate the force before the release up to x_n and after it on."""
-    q, v, f, fr = P.q, P.v, P.f, P.fr
+def bond_block(P, B, model, mu, dt, step, measure, EV, lo, hi, f, ledger, defer, deferred):
+    """Bonds lo ... hi-1 of bond_forces: their forces added to f, their dissipation to
+    `ledger` (D_FRAC, D_FRIC). Returns (bond energy, contact energy, sum of |Fn| + |Fs|,
+    bonds deferred), the energies and force sums of intact bonds only when `measure`.
+    With `defer`, a bond that would break in this step is left untouched and its index
+    written to deferred[lo + k] (the threaded step breaks those afterwards, in bond order)."""
+    q, v, fr = P.q, P.v, P.fr
     bi, bj, L0, ratio_i, area, kn, ks, us, state = B.i, B.j, B.L0, B.ratio, B.area, B.kn, B.ks, B.us, B.state
     f_t, f_c, tan_phi, w, gf = B.f_t, B.f_c, B.tan_phi, B.w, B.gf
     ev_int, ev_flt, ev_count = EV.ev_int, EV.ev_flt, EV.ev_count
     u_bond = 0.0
     u_cont = 0.0
     fsum = 0.0
-    for b in range(bi.shape[0]):
+    nd = 0
+    for b in range(lo, hi):
         i = np.uint64(bi[b])  # unsigned: no negative-index wraparound in the gathers
         j = np.uint64(bj[b])
         d, nx, ny, li, lj = pair_frame(q, i, j, ratio_i[b])
@@ -167,6 +163,10 @@ def bond_forces(P, B, model, mu, dt, step, measure, EV, ledger, diag):
             if model == SOFTENING and gf[b] > 0.0:
                 a = area[b]  # loaded here only: the brittle path streams one array fewer
                 fn, w_new, dissipated, separated = softening_update(dn, w[b], kn[b], a, f_t[b] / a, gf[b])
+                if defer and (separated or abs(fs) >= f_c[b] - fn * tan_phi[b]):
+                    deferred[lo + nd] = b
+                    nd += 1
+                    continue
                 ledger[D_FRAC] += dissipated
                 if separated:
                     mode = 1
@@ -184,6 +184,10 @@ def bond_forces(P, B, model, mu, dt, step, measure, EV, ledger, diag):
                 if measure:
                     u_bond += 0.5 * (fn * fn / kn[b] + fs * s)
                     fsum += f_abs
+                continue
+            if defer:
+                deferred[lo + nd] = b
+                nd += 1
                 continue
             e_stored = 0.5 * (fn * fn / kn[b] + fs * s)
             state[b] = mode
@@ -212,23 +216,45 @@ def bond_forces(P, B, model, mu, dt, step, measure, EV, ledger, diag):
         u_cont += e_c
         if fn != 0.0:
             fsum += apply_pair(f, i, j, fn, fs, nx, ny, li, lj)
+    return u_bond, u_cont, fsum, nd
+
+
+@njit(**FAST)
+def bond_forces(P, B, model, mu, dt, step, measure, EV, ledger, diag):
+    """Add bond forces to P.f (P: Particles, B: BondArrays, EV: Events); break bonds that
+    reach their strength; broken bonds act
+    as frictional contacts with zero-force distance L0. Strengths as forces: tensile
+    f_t = sigma_t A_c, Mohr-Coulomb |Fs| < f_c - Fn tan(phi) with f_c = c A_c (Fn > 0 in
+    tension). The stored energies (ledger U_BOND, U_CONTACT) and the force sum (diag
+    SUM_PAIR_FORCE) are summed only when `measure` (dissipation is booked every step).
+    Every break is recorded:
+    ev_int[k] = (bond, step, mode), ev_flt[k] = (stored energy, x_mid, y_mid).
+    Model SOFTENING: tension softens linearly to the opening w_f = 2 G_f/sigma_t
+    (dem.fracture.softening_update), the bond separates at w_f (its release, less the
+    trapezoid's miss at the kink, dem.fracture.separation_kink, is returned by
+    dem.fracture.correct_breaks); shear stays brittle.
+    A bond that breaks at x_n is released at x_n: f holds the force after the release,
+    fr the force released (bond force minus the contact force that replaces it), so the
+    boundary work can integrate the force before the release up to x_n and after it on."""
+    nb = B.i.shape[0]
+    u_bond, u_cont, fsum, _ = bond_block(P, B, model, mu, dt, step, measure, EV, 0, nb, P.f, ledger, False,
+                                         np.empty(0, dtype=np.int64))  # the serial step defers no break
     if measure:
         ledger[U_BOND] = u_bond
         ledger[U_CONTACT] = u_cont
         diag[SUM_PAIR_FORCE] = fsum
-        diag[N_PAIRS] = bi.shape[0]
+        diag[N_PAIRS] = nb
 
 
 @njit(**FAST)
-def contact_forces(P, C, mu, dt, measure, ledger, diag):
-    """Add forces of unbonded contacts C (ContactArrays: compression-only, Coulomb
-    friction) to P.f; the stored energy and the force sum are added to the ledger / diag
-    when `measure`."""
-    q, v, f = P.q, P.v, P.f
+def contact_block(P, C, mu, dt, lo, hi, f, ledger):
+    """Contacts lo ... hi-1 of contact_forces: forces added to f, slip losses to
+    ledger[D_FRIC]; returns (stored energy, sum of |Fn| + |Fs|)."""
+    q, v = P.q, P.v
     ci, cj, ratio_i, L0, kn, ks, us = C.i, C.j, C.ratio, C.L0, C.kn, C.ks, C.us
     u = 0.0
     fsum = 0.0
-    for c in range(ci.shape[0]):
+    for c in range(lo, hi):
         i = np.uint64(ci[c])
         j = np.uint64(cj[c])
         d, nx, ny, li, lj = pair_frame(q, i, j, ratio_i[c])
@@ -239,10 +265,19 @@ def contact_forces(P, C, mu, dt, measure, ledger, diag):
         ledger[D_FRIC] += lost
         if fn != 0.0:
             fsum += apply_pair(f, i, j, fn, fs, nx, ny, li, lj)
+    return u, fsum
+
+
+@njit(**FAST)
+def contact_forces(P, C, mu, dt, measure, ledger, diag):
+    """Add forces of unbonded contacts C (ContactArrays: compression-only, Coulomb
+    friction) to P.f; the stored energy and the force sum are added to the ledger / diag
+    when `measure`."""
+    u, fsum = contact_block(P, C, mu, dt, 0, C.i.shape[0], P.f, ledger)
     if measure:
         ledger[U_CONTACT] += u
         diag[SUM_PAIR_FORCE] += fsum
-        diag[N_PAIRS] += ci.shape[0]
+        diag[N_PAIRS] += C.i.shape[0]
 
 
 @njit(inline="always", **FAST)
@@ -278,40 +313,18 @@ def _free_unbalanced(f, m, free_minv, gx, gy):
     return unb, nfree
 
 
-@njit(**FAST_UPDATE)
-def integrate(P, BC, gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag, measure=True):
-    """Central-difference (leapfrog) update of every DOF of P (Particles) with its supports
-    and loads BC (Boundary).
-
-    Free DOF (free_minv = 1/m; 0 on boundary DOFs): v+ = v- + dt (F + m g + F_d)/m with
-    local damping F_d = -a |F| sgn(v-) and viscous damping F_d = -c m v-; gravity work
-    m g dx. Boundary DOFs (bk, bp: component and particle) are supported/prescribed (v+ =
-    ramp vpres, reaction R = m (v+ - v-)/dt - F) or carry an applied load ramp fext; their
-    work is the trapezoid of the external force (fext + R) over the last interval, with
-    the reaction before the release of broken bonds (fr) at its end; x += dt v+. Kinetic
-    energy at the full step is the leapfrog invariant 1/2 m v- v+; its change over a step,
-    1/2 m v_(n-1/2) (v_(n+1/2) - v_(n-3/2)), sees each force at x_n over the midpoint
-    displacement dt (v- + v+)/2, so the damping's work is booked over that (booked over
-    dt v+ alone it misses 1/2 F_d (dx_(n-1/2) - dx_(n+1/2)) a step, which does not cancel
-    where F_d jumps: local damping at every reversal). diag[MAX_DRIFT] grows
-    by sqrt(2) max|v_x|, |v_y| dt (a bound on any disc's displacement since the last
-    contact search). The pass over all DOFs is branch-free (masked by free_minv != 0) so
-    that it vectorises. The unbalanced force (diag SUM_UNBALANCED, N_FREE), read only
-    between calls, is summed only when `measure` (the last step of a call).
-    """
-    q, v, f, fr, m = P.q, P.v, P.f, P.fr, P.m
-    free_minv, bk, bp, fixed, vpres = BC.free_minv, BC.bk, BC.bp, BC.fixed, BC.vpres
-    fext, fb_prev, dx_prev = BC.fext, BC.fb_prev, BC.dx_prev
-    n = q.shape[1]
+@njit(**FAST_UPDATE)  # not inlined: inside a prange its sums would be taken for the loop's reductions
+def _free_block(q, v, f, m, free_minv, gx, gy, dt, local_damping, viscous_damping, lo, hi):
+    """integrate's pass over the free DOFs of particles lo ... hi-1 (masked by
+    free_minv != 0, branch-free so that it vectorises); returns their kinetic energy,
+    gravity work and damping dissipation."""
     ke = 0.0
     w = 0.0
     dd = 0.0
-    unb = 0.0
-    nfree = 0.0
     damped = local_damping != 0.0 or viscous_damping != 0.0  # hoisted: undamped runs skip it
     for k in range(3):
         g = gx if k == 0 else (gy if k == 1 else 0.0)
-        for p in range(n):
+        for p in range(lo, hi):
             vm = v[k, p]
             mass = m[k, p]
             fk = f[k, p] + mass * g
@@ -324,6 +337,18 @@ def integrate(P, BC, gx, gy, ramp, dt, local_damping, viscous_damping, ledger, d
             w += mass * g * dx
             v[k, p] = vp
             q[k, p] += dx
+    return ke, w, dd
+
+
+@njit(inline="always", **FAST_UPDATE)
+def _boundary_dofs(P, BC, gx, gy, ramp, dt, local_damping, viscous_damping, measure, ke, w, dd):
+    """integrate's pass over the boundary DOFs, adding to the sums ke, w, dd; returns them
+    with the unbalanced force of the loaded DOFs and their count."""
+    q, v, f, fr, m = P.q, P.v, P.f, P.fr, P.m
+    bk, bp, fixed, vpres = BC.bk, BC.bp, BC.fixed, BC.vpres
+    fext, fb_prev, dx_prev = BC.fext, BC.fb_prev, BC.dx_prev
+    unb = 0.0
+    nfree = 0.0
     for e in range(bk.shape[0]):
         k = bk[e]
         p = bp[e]
@@ -348,16 +373,50 @@ def integrate(P, BC, gx, gy, ramp, dt, local_damping, viscous_damping, ledger, d
         ke += 0.5 * mass * vm * vp
         v[k, p] = vp
         q[k, p] += dt * vp
-    vmax = abs_max(v, 2 * n)
+    return ke, w, dd, unb, nfree
+
+
+@njit(inline="always", **FAST_UPDATE)
+def _book_update(P, BC, gx, gy, dt, ledger, diag, measure, ke, w, dd, unb, nfree, vmax):
+    """integrate's ledger (KINETIC, W_EXT, D_DAMP) and diagnostics (the unbalanced force
+    when `measure`, the drift bound and the largest speed)."""
     ledger[KINETIC] = ke
     ledger[W_EXT] += w
     ledger[D_DAMP] += dd
     if measure:
-        free_unb, free_n = _free_unbalanced(f, m, free_minv, gx, gy)
+        free_unb, free_n = _free_unbalanced(P.f, P.m, BC.free_minv, gx, gy)
         diag[SUM_UNBALANCED] = free_unb + unb
         diag[N_FREE] = free_n + nfree
     diag[MAX_DRIFT] += SQRT2 * vmax * dt
     diag[MAX_SPEED] = vmax
+
+
+@njit(**FAST_UPDATE)
+def integrate(P, BC, gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag, measure=True):
+    """Central-difference (leapfrog) update of every DOF of P (Particles) with its supports
+    and loads BC (Boundary).
+
+    Free DOF (free_minv = 1/m; 0 on boundary DOFs): v+ = v- + dt (F + m g + F_d)/m with
+    local damping F_d = -a |F| sgn(v-) and viscous damping F_d = -c m v-; gravity work
+    m g dx. Boundary DOFs (bk, bp: component and particle) are supported/prescribed (v+ =
+    ramp vpres, reaction R = m (v+ - v-)/dt - F) or carry an applied load ramp fext; their
+    work is the trapezoid of the external force (fext + R) over the last interval, with
+    the reaction before the release of broken bonds (fr) at its end; x += dt v+. Kinetic
+    energy at the full step is the leapfrog invariant 1/2 m v- v+; its change over a step,
+    1/2 m v_(n-1/2) (v_(n+1/2) - v_(n-3/2)), sees each force at x_n over the midpoint
+    displacement dt (v- + v+)/2, so the damping's work is booked over that (booked over
+    dt v+ alone it misses 1/2 F_d (dx_(n-1/2) - dx_(n+1/2)) a step, which does not cancel
+    where F_d jumps: local damping at every reversal). diag[MAX_DRIFT] grows
+    by sqrt(2) max|v_x|, |v_y| dt (a bound on any disc's displacement since the last
+    contact search). The pass over all DOFs is branch-free (masked by free_minv != 0) so
+    that it vectorises. The unbalanced force (diag SUM_UNBALANCED, N_FREE), read only
+    between calls, is summed only when `measure` (the last step of a call).
+    """
+    n = P.q.shape[1]
+    ke, w, dd = _free_block(P.q, P.v, P.f, P.m, BC.free_minv, gx, gy, dt, local_damping, viscous_damping, 0, n)
+    ke, w, dd, unb, nfree = _boundary_dofs(P, BC, gx, gy, ramp, dt, local_damping, viscous_damping, measure,
+                                           ke, w, dd)
+    _book_update(P, BC, gx, gy, dt, ledger, diag, measure, ke, w, dd, unb, nfree, abs_max(P.v, 2 * n))
 
 
 @njit(**FAST)
@@ -366,20 +425,157 @@ def ramp_factor(step, ramp_steps):
     return 1.0 if ramp_steps <= 0 else min(1.0, (step + 1.0) / ramp_steps)
 
 
+# ----- the threaded step ---------------------------------------------------------------
+# T blocks (dem.layout.Threads): bonds and contacts split into T contiguous ranges, each
+# adding its forces to its own buffer, the buffers summed per disc in block order; a bond
+# that breaks in a step is deferred and broken afterwards, in bond order, on the summed
+# forces. Particles split the same way for the update. The blocks, not the threads that
+# run them, fix every sum: a run is bit for bit the same for a given T however the
+# threads are scheduled (and T = 1 is the serial step).
+
+
+@njit(inline="always", **FAST)
+def _block(t, count, size):
+    """Range [lo, hi) of block t of `count` over `size` items."""
+    return t * size // count, (t + 1) * size // count
+
+
+@njit(parallel=True, **FAST)
+def pair_blocks(P, B, C, model, mu, dt, step, measure, EV, TH):
+    """Every block's bonds and contacts into its buffer TH.fbuf[t]; its sums in TH.acc[t]
+    (D_FRAC, D_FRIC, and the energies, force sum and deferred bonds of the step in ACC_*);
+    the bonds it deferred in TH.deferred from its first bond on."""
+    T = TH.count
+    nb = B.i.shape[0]
+    nc = C.i.shape[0]
+    fbuf, sums, deferred = TH.fbuf, TH.acc, TH.deferred  # taken out of the bundle: inside a prange its writes are lost
+    for t in prange(T):
+        acc = sums[t]
+        for k in range(acc.shape[0]):
+            acc[k] = 0.0
+        lo, hi = _block(t, T, nb)
+        ub, uc, fsum, nd = bond_block(P, B, model, mu, dt, step, measure, EV, lo, hi, fbuf[t], acc, True, deferred)
+        clo, chi = _block(t, T, nc)
+        u2, f2 = contact_block(P, C, mu, dt, clo, chi, fbuf[t], acc)
+        acc[ACC_U_BOND] = ub
+        acc[ACC_U_CONTACT] = uc + u2
+        acc[ACC_FORCE] = fsum + f2
+        acc[ACC_DEFERRED] = nd  # (an int array written here came back unchanged)
+
+
+@njit(parallel=True, **FAST)
+def gather_forces(f, fbuf):
+    """f = sum over blocks t (in order) of fbuf[t], per disc; the buffers are left zero."""
+    T = fbuf.shape[0]
+    n = f.shape[1]
+    for t in prange(T):
+        lo, hi = _block(t, T, n)
+        for k in range(3):
+            for p in range(lo, hi):
+                acc = fbuf[0, k, p]
+                fbuf[0, k, p] = 0.0
+                for u in range(1, T):
+                    acc += fbuf[u, k, p]
+                    fbuf[u, k, p] = 0.0
+                f[k, p] = acc
+
+
 @njit(**FAST)
-def pair_step(step, ctrl, P, B, C, FR, EV, ledger, diag, measure=True):
+def threaded_pair_forces(step, ctrl, P, B, C, FR, EV, ledger, diag, measure, TH):
+    """bond_forces and contact_forces on TH.count blocks (the threaded step above)."""
+    pair_blocks(P, B, C, FR.model, ctrl.mu, ctrl.dt, step, measure, EV, TH)
+    gather_forces(P.f, TH.fbuf)
+    u_bond = 0.0
+    u_cont = 0.0
+    fsum = 0.0
+    for t in range(TH.count):
+        ledger[D_FRAC] += TH.acc[t, D_FRAC]
+        ledger[D_FRIC] += TH.acc[t, D_FRIC]
+        u_bond += TH.acc[t, ACC_U_BOND]
+        u_cont += TH.acc[t, ACC_U_CONTACT]
+        fsum += TH.acc[t, ACC_FORCE]
+    nb = B.i.shape[0]
+    for t in range(TH.count):  # the deferred breaks, in bond order
+        lo, _ = _block(t, TH.count, nb)
+        for k in range(int(TH.acc[t, ACC_DEFERRED])):
+            b = TH.deferred[lo + k]
+            ub, uc, fb, _ = bond_block(P, B, FR.model, ctrl.mu, ctrl.dt, step, measure, EV, b, b + 1, P.f, ledger,
+                                       False, TH.deferred)
+            u_bond += ub
+            u_cont += uc
+            fsum += fb
+    if measure:
+        ledger[U_BOND] = u_bond
+        ledger[U_CONTACT] = u_cont
+        diag[SUM_PAIR_FORCE] = fsum
+        diag[N_PAIRS] = nb + C.i.shape[0]
+
+
+@njit(parallel=True, **FAST_UPDATE)
+def free_blocks(P, BC, gx, gy, dt, local_damping, viscous_damping, TH):
+    """integrate's pass over the free DOFs on TH.count blocks of particles: per block its
+    kinetic energy, gravity work and damping dissipation in TH.acc[t] (KINETIC, W_EXT,
+    D_DAMP) and the bits of its largest |v_x|, |v_y| of a free DOF in TH.vbits[t]."""
+    T = TH.count
+    n = P.q.shape[1]
+    bits = P.v.reshape(-1).view(np.int64)
+    sums, vbits, free_minv = TH.acc, TH.vbits, BC.free_minv  # out of the bundles, as in pair_blocks
+    for t in prange(T):
+        lo, hi = _block(t, T, n)
+        ke, w, dd = _free_block(P.q, P.v, P.f, P.m, free_minv, gx, gy, dt, local_damping, viscous_damping, lo, hi)
+        sums[t, KINETIC] = ke
+        sums[t, W_EXT] = w
+        sums[t, D_DAMP] = dd
+        top = 0
+        for k in range(2):
+            for p in range(lo, hi):
+                a = (bits[k * n + p] & 0x7FFFFFFFFFFFFFFF) * (free_minv[k, p] != 0.0)
+                top = a if a > top else top
+        vbits[t] = top
+
+
+@njit(**FAST_UPDATE)
+def threaded_integrate(P, BC, gx, gy, ramp, dt, local_damping, viscous_damping, ledger, diag, measure, TH):
+    """integrate on TH.count blocks of particles (the boundary DOFs in turn after them)."""
+    free_blocks(P, BC, gx, gy, dt, local_damping, viscous_damping, TH)
+    ke = 0.0
+    w = 0.0
+    dd = 0.0
+    top = 0
+    for t in range(TH.count):
+        ke += TH.acc[t, KINETIC]
+        w += TH.acc[t, W_EXT]
+        dd += TH.acc[t, D_DAMP]
+        top = max(top, TH.vbits[t])
+    ke, w, dd, unb, nfree = _boundary_dofs(P, BC, gx, gy, ramp, dt, local_damping, viscous_damping, measure,
+                                           ke, w, dd)
+    bits = P.v.reshape(-1).view(np.int64)
+    n = P.q.shape[1]
+    for e in range(BC.bk.shape[0]):
+        if BC.bk[e] < 2:
+            top = max(top, bits[BC.bk[e] * n + BC.bp[e]] & 0x7FFFFFFFFFFFFFFF)
+    vmax = np.array([top]).view(np.float64)[0]
+    _book_update(P, BC, gx, gy, dt, ledger, diag, measure, ke, w, dd, unb, nfree, vmax)
+
+
+@njit(**FAST)
+def pair_step(step, ctrl, P, B, C, FR, EV, ledger, diag, measure, TH):
     """Zero the forces and add those of bonds B and contacts C (stored energies and force
-    sums only when `measure`: the last step of a call); ctrl: Controls, FR: Fracture.
-    Returns the number of break events before this step."""
-    P.f[:, :] = 0.0
+    sums only when `measure`: the last step of a call); ctrl: Controls, FR: Fracture, TH:
+    Threads (one block: the serial step). Returns the number of break events before this
+    step."""
     k0 = EV.ev_count[0]
+    if TH.count > 1:
+        threaded_pair_forces(step, ctrl, P, B, C, FR, EV, ledger, diag, measure, TH)
+        return k0
+    P.f[:, :] = 0.0
     bond_forces(P, B, FR.model, ctrl.mu, ctrl.dt, step, measure, EV, ledger, diag)
     contact_forces(P, C, ctrl.mu, ctrl.dt, measure, ledger, diag)
     return k0
 
 
 @njit(**FAST)
-def update_step(k0, ramp, ctrl, P, BC, B, FR, EV, ledger, diag, measure=True):
+def update_step(k0, ramp, ctrl, P, BC, B, FR, EV, ledger, diag, measure, TH):
     """Settle this step's breaks (dem.fracture.correct_breaks: with the correction on, or
     a softening bond's separation) and drain the bank (correction on), then integrate the
     DOFs (the unbalanced force only when `measure`) and clear the released forces of the
@@ -390,7 +586,11 @@ def update_step(k0, ramp, ctrl, P, BC, B, FR, EV, ledger, diag, measure=True):
         correct_breaks(k0, EV, P, BC, ramp, gx, gy, dt, B, FR, ledger)
     if FR.on:
         drain_bank(P, BC, ramp, gx, gy, dt, B, FR, ledger)
-    integrate(P, BC, gx, gy, ramp, dt, ctrl.local_damping, ctrl.viscous_damping, ledger, diag, measure)
+    if TH.count > 1:
+        threaded_integrate(P, BC, gx, gy, ramp, dt, ctrl.local_damping, ctrl.viscous_damping, ledger, diag, measure,
+                           TH)
+    else:
+        integrate(P, BC, gx, gy, ramp, dt, ctrl.local_damping, ctrl.viscous_damping, ledger, diag, measure)
     fr, bi, bj, ev_int = P.fr, B.i, B.j, EV.ev_int
     for k in range(k0, EV.ev_count[0]):
         b = ev_int[k, 0]
@@ -433,17 +633,17 @@ def step_status(kinetic, work, base, diag, drift_limit, dt, dx_limit, q, q_ref):
 
 
 @njit(**FAST)
-def finish_step(k0, ramp, last, ctrl, P, BC, B, FR, EV, q_ref, base, ledger, diag, kinetic_other, work_other):
+def finish_step(k0, ramp, last, ctrl, P, BC, B, FR, EV, TH, q_ref, base, ledger, diag, kinetic_other, work_other):
     """The second half of a step, after every force is in P.f: update_step, then the
     watchdog's step_status, with the kinetic energy and boundary work of other bodies
     (a coupling's platens; 0 for particles alone) added to the particles'."""
-    update_step(k0, ramp, ctrl, P, BC, B, FR, EV, ledger, diag, last)
+    update_step(k0, ramp, ctrl, P, BC, B, FR, EV, ledger, diag, last, TH)
     return step_status(ledger[KINETIC] + kinetic_other, ledger[W_EXT] + work_other, base, diag, ctrl.drift_limit,
                        ctrl.dt, ctrl.dx_limit, P.q, q_ref)
 
 
 @njit(**FAST)
-def advance(nsteps, step0, ctrl, P, BC, B, C, FR, EV, q_ref, base, ledger, diag):
+def advance(nsteps, step0, ctrl, P, BC, B, C, FR, EV, TH, q_ref, base, ledger, diag):
     """Run up to nsteps explicit steps: pair_step, then finish_step. Returns (steps done,
     status), the status of step_status when it is not OK (REBUILD only when the contact
     list is stale) (base: the total energy at the start of the call). The stored energies
@@ -451,8 +651,8 @@ def advance(nsteps, step0, ctrl, P, BC, B, C, FR, EV, q_ref, base, ledger, diag)
     for s in range(nsteps):
         step = step0 + s
         last = s == nsteps - 1
-        k0 = pair_step(step, ctrl, P, B, C, FR, EV, ledger, diag, last)
-        status = finish_step(k0, ramp_factor(step, ctrl.ramp_steps), last, ctrl, P, BC, B, FR, EV, q_ref,
+        k0 = pair_step(step, ctrl, P, B, C, FR, EV, ledger, diag, last, TH)
+        status = finish_step(k0, ramp_factor(step, ctrl.ramp_steps), last, ctrl, P, BC, B, FR, EV, TH, q_ref,
                              base, ledger, diag, 0.0, 0.0)
         if status != OK:
             return s + 1, status

@@ -22,6 +22,10 @@ ContactArrays = namedtuple("ContactArrays", "i j ratio L0 kn ks us")
 Fracture = namedtuple("Fracture", "model on adj_ptr adj_bond owed drain")
 # break events: (bond, step, mode) rows, float rows (EV_* columns), their count (1,)
 Events = namedtuple("Events", "ev_int ev_flt ev_count")
+# the threaded step (dem.kernels): its block count T, per block a force buffer (T, 3, n),
+# sums (T, ACC_SIZE), the bonds it deferred (from its first bond on) and the bits of its
+# largest speed; T = 1 is the serial step (buffers unused)
+Threads = namedtuple("Threads", "count fbuf acc deferred vbits")
 # scalar settings of a call: time step, load ramp, gravity, damping, contact friction, the
 # watchdog's drift limit (contact search) and one-step displacement limit
 Controls = namedtuple("Controls", "dt ramp_steps gx gy local_damping viscous_damping mu drift_limit dx_limit")
@@ -33,6 +37,10 @@ LEDGER_KEYS = ("boundary_work", "bond_energy", "contact_energy", "kinetic_energy
                "damping_dissipation", "friction_dissipation", "fracture_dissipation", "bank")
 W_EXT, U_BOND, U_CONTACT, KINETIC, D_DAMP, D_FRIC, D_FRAC, BANK = range(len(LEDGER_KEYS))
 LEDGER_SIZE = len(LEDGER_KEYS)
+# a block's sums (Threads.acc): the ledger slots it adds to, then its step's stored
+# energies, force sum and the count of bonds it deferred
+ACC_U_BOND, ACC_U_CONTACT, ACC_FORCE, ACC_DEFERRED = range(LEDGER_SIZE, LEDGER_SIZE + 4)
+ACC_SIZE = LEDGER_SIZE + 4
 # diagnostics slots (recomputed every step)
 SUM_UNBALANCED, N_FREE, SUM_PAIR_FORCE, N_PAIRS, MAX_DRIFT, MAX_SPEED = range(6)
 DIAG_SIZE = 6

@@ -7,8 +7,11 @@ the particles by applied loads and by the reactions of supported/prescribed DOFs
 """
 from __future__ import annotations
 
+import contextlib
+import os
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from brittle import checks
@@ -31,13 +34,58 @@ from brittle.dem.layout import (
     Events,
     Fracture,
     Particles,
+    Threads,
 )
 from brittle.dem.material import Material
 from brittle.dem.neighbours import pairs_within, skip_lists
 from brittle.dem.protocol import RunProtocol
+from brittle.sweep import THREADS_ENV
 
 DOF_INDEX = {"x": 0, "y": 1, "theta": 2}
 BOND_MODELS = {"brittle": BRITTLE, "softening": SOFTENING}
+
+
+MIN_BLOCK_BONDS = 4096  # bonds of the threaded step's smallest block (Simulation.blocks)
+
+
+
+
+def default_threads() -> int:
+    """Threads (blocks of the threaded step) of a run not told otherwise: BRITTLE_THREADS
+    if set (by --threads), else the cores this process may use. It fixes the result;
+    how many threads numba really runs them on (one in a sweep's worker) does not."""
+    given = os.environ.get(THREADS_ENV)
+    if given is not None:
+        try:
+            return checks.positive_int(THREADS_ENV, int(given))
+        except ValueError:
+            raise checks.InputError(f"{THREADS_ENV}={given!r} must be an integer >= 1") from None
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+@contextlib.contextmanager
+def using_threads(threads, *, asked=True):
+    """Within it, runs of this process and of the sweeps it starts use `threads` blocks
+    (their default_threads), run on as many of numba's threads (at most NUMBA_NUM_THREADS);
+    the settings before are restored after. More than numba has is warned of if `asked`."""
+    t = checks.positive_int("threads", threads)
+    if asked and t > numba.config.NUMBA_NUM_THREADS:
+        checks.warn(f"threads={t} is more than the {numba.config.NUMBA_NUM_THREADS} threads numba has here "
+                    "(NUMBA_NUM_THREADS): the blocks run on those, with the same result, no faster")
+    env, running = os.environ.get(THREADS_ENV), numba.get_num_threads()
+    os.environ[THREADS_ENV] = str(t)
+    numba.set_num_threads(min(t, numba.config.NUMBA_NUM_THREADS))
+    try:
+        yield t
+    finally:
+        numba.set_num_threads(running)
+        if env is None:
+            os.environ.pop(THREADS_ENV, None)
+        else:
+            os.environ[THREADS_ENV] = env
 
 
 class SimulationError(RuntimeError):
@@ -150,7 +198,7 @@ class Simulation(RunProtocol):
     def __init__(self, x, y, r, bonds: Bonds, material: Material, *, dt=None, safety=0.8,
                  local_damping=0.0, viscous_damping=0.0, contacts=True, skin=None,
                  contact_stiffness_factor=1.0, gravity=(0.0, 0.0), bond_model="brittle",
-                 fracture_correction=False, drain=1.0):
+                 fracture_correction=False, drain=1.0, threads=None):
         r = np.ascontiguousarray(r, dtype=float)
         n = len(r)
         checks.positive_int("number of particles", n)
@@ -192,6 +240,8 @@ class Simulation(RunProtocol):
         self.bond_model = checks.choice("bond_model", bond_model, tuple(BOND_MODELS))
         self.fracture_correction = bool(fracture_correction)
         self.drain = checks.in_range("drain", drain, 0.0, 1.0, lo_open=True)
+        self.threads = default_threads() if threads is None else checks.positive_int("threads", threads)
+        self._threads_bundle = None
         if (self.fracture_correction or bond_model == "softening") and not np.all(bonds.gf > 0):
             raise checks.InputError("fracture_correction and bond_model='softening' need a fracture energy "
                                     f"G_f > 0 on every bond (Material.fracture_energy), got min {bonds.gf.min()!r}")
@@ -356,6 +406,24 @@ class Simulation(RunProtocol):
         EV = Events(self.ev_int, self.ev_flt, self.ev_count)
         return P, BC, B, C, FR, EV
 
+    @property
+    def blocks(self) -> int:
+        """Blocks of the threaded step (dem.kernels): `threads`, but at most one per
+        MIN_BLOCK_BONDS bonds (a smaller block costs more to start than it saves); 1 is the
+        serial step. A run is bit for bit the same for the same count."""
+        return max(1, min(self.threads, self.bonds.n // MIN_BLOCK_BONDS))
+
+    def thread_blocks(self) -> Threads:
+        """The threaded step's buffers (dem.layout.Threads) for `blocks` blocks, kept
+        between calls (the step leaves them zero)."""
+        T = self.blocks
+        if self._threads_bundle is None or self._threads_bundle.count != T:
+            many = T > 1
+            self._threads_bundle = Threads(T, np.zeros((T if many else 0, 3, self.n)), np.zeros((T, kr.ACC_SIZE)),
+                                           np.zeros(self.bonds.n if many else 0, dtype=np.int64),
+                                           np.zeros(T, dtype=np.int64))
+        return self._threads_bundle
+
     def controls(self) -> Controls:
         """The scalar settings of the next call (dem.layout.Controls)."""
         return Controls(self.dt, self.ramp_steps, self.gravity[0], self.gravity[1], self.local_damping,
@@ -374,8 +442,8 @@ class Simulation(RunProtocol):
     def advance(self, nsteps):
         while nsteps > 0:
             P, BC, B, C, FR, EV = self.kernel_args()
-            done, status = kr.advance(nsteps, self.step_count, self.controls(), P, BC, B, C, FR, EV, self.q_ref,
-                                      self.energy_now(), self.ledger, self.diag)
+            done, status = kr.advance(nsteps, self.step_count, self.controls(), P, BC, B, C, FR, EV,
+                                      self.thread_blocks(), self.q_ref, self.energy_now(), self.ledger, self.diag)
             nsteps -= done
             self.after_chunk(done, self.dt, status)
 

@@ -7,9 +7,13 @@ Timed: the stepping loop only (after a warm-up).
 """
 from __future__ import annotations
 
+import resource
 import time
 
 from brittle import checks
+from brittle.coupling.loading import Pressure
+from brittle.coupling.platens import PlatenSpec
+from brittle.coupling.scene import Scene
 from brittle.dem.bonds import baseline_stiffness, install_bonds
 from brittle.dem.material import Material
 from brittle.dem.simulation import Simulation
@@ -27,17 +31,35 @@ def loaded_scene(pack, material=Material(E=30e9, nu=0.22), contacts=True):
     return sim
 
 
-def throughput(particles: int = UCS_PARTICLES, steps: int = 2000, seed: int = 1) -> dict:
-    """Time `steps` explicit steps; bond updates per second = bonds * steps / seconds."""
+def static_solve_seconds(pack, material=Material(E=30e9, nu=0.22)) -> float:
+    """Seconds of one static solve of the bonded pack between rigid platens under 1 MPa
+    (the calibration's solve, coupling.linear)."""
+    run = Scene(pack, material, platens=PlatenSpec(model="rigid"), loading=Pressure(1e6)).build()
+    t0 = time.perf_counter()
+    run.solve_static()
+    return time.perf_counter() - t0
+
+
+def throughput(particles: int = UCS_PARTICLES, steps: int = 2000, seed: int = 1, *, static: bool = True) -> dict:
+    """The pack built (packing_seconds), bonded, solved statically once (with `static`) and
+    stepped `steps` explicit steps; bond updates per second = bonds * steps / seconds; the
+    peak resident memory of the process. The threads: the process's default
+    (brittle.dem.simulation.default_threads, --threads)."""
     checks.positive_int("particles", particles, minimum=2)
     checks.positive_int("steps", steps)
+    t0 = time.perf_counter()
     pack = ucs_pack(particles, seed)
+    packing = time.perf_counter() - t0
+    solve = static_solve_seconds(pack) if static else None
     sim = loaded_scene(pack)
     sim.run(10)  # compile / load the cached kernels
     t0 = time.perf_counter()
     sim.run(steps)
     sec = time.perf_counter() - t0
-    return {"particles": pack.n, "bonds": int(sim.bonds.n), "steps": steps, "seconds_per_step": sec / steps,
+    return {"particles": pack.n, "bonds": int(sim.bonds.n), "threads": sim.threads, "blocks": sim.blocks,
+            "packing_seconds": packing, "static_solve_seconds": solve,
+            "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+            "steps": steps, "seconds_per_step": sec / steps,
             "bond_updates_per_second": sim.bonds.n * steps / sec,
             "particle_steps_per_second": pack.n * steps / sec,
             "contacts": int(sim.contact_arrays["i"].size), "dt": sim.dt,
