@@ -18,6 +18,7 @@ import importlib.util
 import inspect
 import json
 import math
+import os
 import platform
 from pathlib import Path, PurePath
 
@@ -99,6 +100,24 @@ def source_digest(packages=PACKAGES) -> str:
             h.update(f"{name}/{path.name}".encode())
             h.update(path.read_bytes())
     return h.hexdigest()
+
+
+KERNEL_PACKAGES = ("brittle.dem", "brittle.coupling")  # where the jitted functions are
+CACHE_ENV = "NUMBA_CACHE_DIR"
+
+
+def use_kernel_cache() -> None:
+    """Point Numba's cache (unless NUMBA_CACHE_DIR says where) at a folder of this version
+    of the kernels' source, ~/.cache/brittle/numba/<digest>. Numba checks a cached
+    function against its own file only: a caller cached with a callee that has changed
+    since (an edit, an upgrade) ran the old callee, or crashed; per-version folders never
+    mix them."""
+    import numba
+
+    if os.environ.get(CACHE_ENV):
+        return
+    home = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    numba.config.CACHE_DIR = str(home / "brittle" / "numba" / source_digest(KERNEL_PACKAGES)[:16])
 
 
 @functools.cache

@@ -33,3 +33,19 @@ def test_fresh_compile_and_cached_load_give_the_same_run(tmp_path):
     assert cached["misses"] == 0 and cached["hits"] >= 1  # a second process does not compile again
     assert fresh["breaks"] > 0  # the run reached breakage (the chaotic part)
     assert (cached["peak"], cached["breaks"], cached["steps"]) == (fresh["peak"], fresh["breaks"], fresh["steps"])
+
+
+def test_the_kernel_cache_is_a_folder_per_version_of_the_kernels(tmp_path):
+    """A cached caller never runs with a callee that changed since: Numba's cache is a
+    folder per digest of the kernels' source, unless NUMBA_CACHE_DIR says where."""
+    script = ("import numba, brittle.dem.kernels, brittle.digest as d; "
+              "print(numba.config.CACHE_DIR); print(d.source_digest(d.KERNEL_PACKAGES)[:16])")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["XDG_CACHE_HOME"] = str(tmp_path)
+    folder, digest = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True,
+                                    check=True).stdout.split()
+    assert folder == str(tmp_path / "brittle" / "numba" / digest)
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "mine")
+    folder, _ = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True,
+                               check=True).stdout.split()
+    assert folder == str(tmp_path / "mine")
