@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from brittle import checks
 from brittle.atomic import write_json
 from brittle.cases.contract import command
 from brittle.lab.specimens import UCS_PARTICLES
@@ -12,20 +13,24 @@ from brittle.lab.throughput import throughput
 
 def add_parser(sub):
     p = command(sub, "bench", run, help="stepping throughput on the uniaxial pack")
-    p.add_argument("--particles", type=int, default=UCS_PARTICLES)
-    p.add_argument("--steps", type=int, default=2000)
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--particles", type=int, default=None, help=f"discs of the pack (default {UCS_PARTICLES})")
+    p.add_argument("--steps", type=int, default=None, help="explicit steps timed (default 2000)")
+    p.add_argument("--seed", type=int, default=None, help="packing seed (default 1)")
     p.add_argument("--trade", action="store_true", help="measure the speed-accuracy trade (brittle.lab.trade), minutes")
 
 
 def run(args) -> dict:
     if args.trade:
+        given = [f"--{k}" for k in ("particles", "steps", "seed") if getattr(args, k) is not None]
+        if given:
+            raise checks.InputError(f"{', '.join(given)} with --trade: the trade runs its own scenes; drop them")
         from brittle.lab.trade import trade
 
         res = trade(args.out)
         print(Path(res["table"]).read_text())
         return {"trade_table": res["table"], "cases": len(res["rows"])}
-    res = throughput(args.particles, args.steps, args.seed)
+    res = throughput(UCS_PARTICLES if args.particles is None else args.particles,
+                     2000 if args.steps is None else args.steps, 1 if args.seed is None else args.seed)
     write_json(Path(args.out) / "bench.json", res)
     if not args.json:
         for k, v in res.items():
