@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import re
 import tempfile
@@ -72,8 +73,25 @@ def write_text(path, text: str) -> Path:
     return Path(path)
 
 
+def plain_json(obj):
+    """obj with every non-finite float (NaN, inf: a quantity that could not be measured)
+    as None, so that json.dumps writes valid JSON (null, never a bare NaN)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: plain_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [plain_json(v) for v in obj]
+    return obj
+
+
+def dumps(obj, **kw) -> str:
+    """json.dumps of plain_json(obj): valid JSON, non-finite numbers as null."""
+    return json.dumps(plain_json(obj), allow_nan=False, **kw)
+
+
 def write_json(path, obj) -> Path:
-    return write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
+    return write_text(path, dumps(obj, indent=2, sort_keys=True) + "\n")
 
 
 def save_figure(fig, path, **kwargs) -> Path:

@@ -11,8 +11,13 @@ import numpy as np
 # physical ranges of the quantities a user gives (SI): a value outside them is a unit
 # mistake (E = 30 meant as GPa) or beyond anything a rock test reaches; the Python API,
 # the command line and the scene files check the same table
-PHYSICAL = {"E": (1e6, 1e13, "Pa"), "rho": (1.0, 1e5, "kg/m^3"), "thickness": (1e-6, 100.0, "m"),
+PHYSICAL = {"E": (1e6, 1e13, "Pa"), "rho": (100.0, 1e5, "kg/m^3"), "thickness": (1e-6, 100.0, "m"),
             "fracture_energy": (0.0, 1e7, "J/m^2"), "pressure": (-1e10, 1e10, "Pa")}
+
+
+# the most steps one request may take: 10^9 steps of even a small scene (~1 us a disc-step,
+# 1000 discs) are ~12 days; a count beyond it is a unit slip (a strain rate, a safety factor)
+MAX_STEPS = 10**9
 
 
 class InputError(ValueError):
@@ -115,3 +120,25 @@ def physical(name: str, value, quantity: str | None = None) -> float:
     if not lo <= v <= hi:
         raise InputError(f"{name}={v!r} is outside the allowed range [{lo:g}, {hi:g}] {unit} (values are SI)")
     return v
+
+
+class TooManySteps(InputError):
+    """A request of more than MAX_STEPS steps (step_count)."""
+
+
+def step_count(what: str, steps, dt: float) -> int:
+    """`steps` (what asked for them, in the user's words) if at most MAX_STEPS, else refused
+    (TooManySteps) with the count and the time step."""
+    if not steps <= MAX_STEPS:
+        raise TooManySteps(f"{what} needs {float(steps):.3g} steps of dt = {dt:.3g} s, more than the {MAX_STEPS:.0e} "
+                         "allowed (weeks of computing)")
+    return int(steps)
+
+
+def distinct(name: str, values) -> list:
+    """values (a list the user gave) if none repeats, else refused naming the repeat."""
+    values = list(values)
+    for k, v in enumerate(values):
+        if v in values[:k]:
+            raise InputError(f"{name}={values!r}: {v!r} is given twice; allowed: distinct values")
+    return values

@@ -33,6 +33,9 @@ from brittle.sweep import sweep
 MIN_POINTS = 5
 MAX_DISPLACEMENT = 1.0  # m: a specimen displacement above it is a unit error (mm or um given as m)
 MAX_FORCE = 1e8  # N/m: 100 MPa over a 1 m wide specimen; above it the force is not in N per m
+# a curve to complete separation ends below SEPARATED of its peak force (warned of above
+# it); one ending above UNSEPARATED has not softened at all (refused)
+SEPARATED, UNSEPARATED = 0.1, 0.5
 FIELD_SPLIT = re.compile(r"[,;\s]+")
 
 
@@ -123,6 +126,9 @@ def check_curve(d, F, source: str = "curve", lines=None) -> Curve:
         k = back[0] + 1
         raise InputError(f"{where(k)}: displacement={float(d[k])!r} does not exceed the previous {float(d[k - 1])!r}; "
                          "allowed: strictly increasing displacement (one loading branch)")
+    if d[0] < 0:
+        raise InputError(f"{where(0)}: displacement={float(d[0])!r} m; allowed: >= 0, the opening from the "
+                         "unloaded state (subtract the first displacement)")
     big = np.flatnonzero(np.abs(d) > MAX_DISPLACEMENT)
     if big.size:
         raise InputError(f"{where(big[0])}: displacement={float(d[big[0]])!r} m; allowed: "
@@ -134,6 +140,14 @@ def check_curve(d, F, source: str = "curve", lines=None) -> Curve:
     if not np.any(F > 0):
         raise InputError(f"{source}: force <= 0 at every point (max {float(F.max())!r}); allowed: tension positive, "
                          "F > 0 somewhere")
+    k, end = int(np.argmax(F)), float(F[-1]) / float(F.max())
+    said = (f"{where(d.size - 1)}: the curve ends at force={float(F[-1])!r} N/m, {end:.0%} of its peak "
+            f"{float(F.max())!r} N/m ({where(k)})")
+    if end > UNSEPARATED:
+        raise InputError(f"{said}: it never softens, not a complete separation; allowed: a curve to separation "
+                         f"(its last force below {SEPARATED:.0%} of the peak)")
+    if end > SEPARATED:
+        checks.warn(f"{said}: not a complete separation; W_e and G_f miss the work of the rest of the tail")
     return Curve(d, F)
 
 
@@ -146,7 +160,7 @@ def read_curve(path) -> Curve:
         raise InputError(f"experiment={str(path)!r}: no such file; allowed: a CSV of displacement, force")
     d, F, lines = [], [], []
     header_seen = False
-    for no, raw in enumerate(path.read_text().splitlines(), start=1):
+    for no, raw in enumerate(path.read_text(encoding="utf-8-sig").splitlines(), start=1):  # a BOM is no text
         text = raw.split("#", 1)[0].strip()
         if not text:
             continue
@@ -226,6 +240,13 @@ def sign_change(gf, f) -> tuple:
     return (float(g[k[0]]), float(g[k[0] + 1]))
 
 
+def check_trial_count(name: str, count: int, degree: int) -> None:
+    """At least degree + 1 distinct trials for a degree-`degree` fit (`name`: how they were given)."""
+    if count < degree + 1:
+        raise InputError(f"{name}: {count} distinct G_f values; allowed: at least {degree + 1} for a degree-{degree} "
+                         "fit")
+
+
 def fit_root(gf, f, degree: int = 1) -> GfFit:
     """Least-squares polynomial f ~ p(G_f) of `degree` (1 or 2) and its root nearest the
     bracket, within half-way from the bracket to the neighbouring trials (a root just
@@ -233,9 +254,7 @@ def fit_root(gf, f, degree: int = 1) -> GfFit:
     degree = int(checks.choice("degree", degree, (1, 2)))
     g = np.asarray(gf, dtype=float)
     f = np.asarray(f, dtype=float)
-    if g.size < degree + 1 or np.unique(g).size < degree + 1:
-        raise InputError(f"trials: {np.unique(g).size} distinct G_f values; allowed: at least {degree + 1} "
-                         f"for a degree-{degree} fit")
+    check_trial_count("trials", np.unique(g).size, degree)
     lo, hi = sign_change(g, f)
     c = np.polyfit(g, f, degree)
     ss_tot = float(np.sum((f - f.mean()) ** 2))

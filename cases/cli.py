@@ -13,19 +13,23 @@ load that drives a mechanism); 3 a sweep could not finish (a run failed, or its 
 scheduler is unreachable or gone: the runs already finished are kept under the output
 folder, and the same command resumes from them); 4 a run went unstable (the watchdog's
 diagnosis, or a relaxation that did not converge); 5 the machine (disk full, I/O error);
-130 interrupted (Ctrl-C).
+130 interrupted (Ctrl-C), 143 terminated (SIGTERM: kill, a batch scheduler's stop) and 129
+hung up (SIGHUP: the terminal closed), 128 + the signal's number as shells report it.
+SIGTERM and SIGHUP stop a run as Ctrl-C does: the records so far are kept and its summary
+(run.json, ucs.json) says "stopped".
 """
 from __future__ import annotations
 
 import argparse
 import errno
 import importlib
-import json
+import signal
 import sys
 import time
 import warnings
 
 from brittle import checks
+from brittle.atomic import dumps
 from brittle.checks import InputError
 from brittle.dem.simulation import SimulationError, default_threads, using_threads
 from brittle.dem.static import MechanismError
@@ -49,6 +53,21 @@ SUBCOMMANDS = {
 }
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised where the run is so that it stops as on Ctrl-C."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _terminate(signum, _frame):
+    raise Terminated(signum)
+
+
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="brittle", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -59,6 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _failure(exc: BaseException) -> tuple[int, str]:
     """The exit status and the one line for an error a run ended with (module docstring)."""
+    if isinstance(exc, Terminated):
+        return 128 + exc.signum, (f"stopped by {exc} (the files written so far are complete; nothing is "
+                                  "half-written)")
     if isinstance(exc, KeyboardInterrupt):
         return INTERRUPTED, "interrupted (the files written so far are complete; nothing is half-written)"
     if isinstance(exc, (InputError, MechanismError)):
@@ -89,12 +111,15 @@ def main(argv=None) -> int:
         else:
             plain(message, category, *_, **__)
 
+    before = {s: signal.signal(s, _terminate) for s in STOP_SIGNALS}
     with warnings.catch_warnings():
         warnings.simplefilter("always", checks.BrittleWarning)
         plain, warnings.showwarning = warnings.showwarning, show
         try:
             if args.out:
                 checks.writable_folder("out", args.out)
+            elif args.out_required:
+                raise InputError(f"out={args.out!r}: an output folder is required (default {args.out_default})")
             if hasattr(args, "workers"):
                 checks.positive_int("workers", args.workers)
             asked = getattr(args, "threads", None)
@@ -106,10 +131,13 @@ def main(argv=None) -> int:
             status, line = _failure(exc)
             print(f"brittle {args.command}: error: {line}", file=sys.stderr)
             return status
+        finally:
+            for s, handler in before.items():
+                signal.signal(s, handler)
     result.setdefault("wall_time", time.perf_counter() - t0)
     result.setdefault("warnings", said)
     if getattr(args, "json", False):
-        print(json.dumps(result, sort_keys=True))
+        print(dumps(result, sort_keys=True))
     return 0
 
 

@@ -18,6 +18,14 @@ from brittle.sweep import default_workers
 NEGATIVE = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")  # a negative number, decimal or scientific
 
 
+class _Given(argparse.Action):
+    """Store the value and note that the user gave the option (args.<dest>_given)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+        setattr(namespace, f"{self.dest}_given", True)
+
+
 def _options(out: str, sweep: bool) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(add_help=False)
     g = p.add_argument_group("shared options")
@@ -28,7 +36,7 @@ def _options(out: str, sweep: bool) -> argparse.ArgumentParser:
                    help="threads of each run's explicit step (default: the cores this process may use); a run "
                         "is bit for bit the same for the same count")
     if sweep:
-        g.add_argument("--workers", type=int, default=default_workers(),
+        g.add_argument("--workers", type=int, default=default_workers(), action=_Given,
                        help="local worker processes for the independent runs (default: the cores this process "
                             "may use, %(default)s)")
         g.add_argument("--scheduler", default=None,
@@ -42,6 +50,7 @@ def command(sub, name: str, func, *, help: str, description: str | None = None, 
     default output folder (results/<name>; "" where the command picks its own)."""
     p = sub.add_parser(name, help=help, description=description or help,
                        parents=[_options(f"results/{name}" if out is None else out, sweep)])
-    p.set_defaults(func=func)
+    default = f"results/{name}" if out is None else out
+    p.set_defaults(func=func, out_default=default or None, out_required=bool(default))
     p._negative_number_matcher = NEGATIVE  # "--confinement -1e6" is a value (Python 3.11 takes only -1, -.5)
     return p

@@ -33,7 +33,7 @@ import numpy as np
 
 from brittle import checks
 from brittle.atomic import write_json
-from brittle.calibration.gf import Curve, geometric_trials, read_curve
+from brittle.calibration.gf import Curve, check_trial_count, geometric_trials, read_curve
 from brittle.cases.contract import command
 from brittle.coupling.output import write_csv
 from brittle.lab.figures import finish
@@ -137,13 +137,18 @@ def run(args) -> dict:
     synthetic = None if args.synthetic_gf is None else checks.physical(
         "synthetic_gf", checks.positive("synthetic_gf", args.synthetic_gf), "fracture_energy")
     trials = trial_values(args, synthetic, n_trials)
+    degree = 1 if args.fit == "linear" else 2
+    if trials is None or args.trials is None:  # made from n_trials, here or by back_analyse
+        check_trial_count(f"n_trials={n_trials} (--fit {args.fit})", n_trials, degree)
+    else:
+        check_trial_count(f"trials={args.trials} (--fit {args.fit})", len(set(trials)), degree)
     if synthetic is None:
         curve = read_curve(args.experiment)
     else:
         print(f"gf: synthetic experiment, G_f = {synthetic:g} J/m^2 on seed {experiment_seed}", file=sys.stderr)
         curve = synthetic_experiment(partial(scene, seed=experiment_seed, **common), synthetic, velocity)
     res = back_analyse(curve, partial(scene, seed=args.seed, **common), velocity, trials,
-                       degree=1 if args.fit == "linear" else 2, workers=args.workers, scheduler=args.scheduler,
+                       degree=degree, workers=args.workers, scheduler=args.scheduler,
                        n_trials=n_trials, store=Path(args.out) / "runs")
     fit = res["fit"]
     out = Path(args.out)

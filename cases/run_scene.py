@@ -22,7 +22,7 @@ from brittle import checks
 from brittle.atomic import remove_temporaries, write_json, write_text
 from brittle.cases.contract import command
 from brittle.coupling.output import VtkSeries, write_csv
-from brittle.coupling.scene_file import scene_from_file
+from brittle.coupling.scene_file import RELAX_DAMPING, scene_from_file
 from brittle.dem.simulation import STOPS, stop_reason
 
 
@@ -37,6 +37,8 @@ def _plain(d):
     return {k: v for k, v in d.items() if not isinstance(v, np.ndarray)}
 
 
+DYNAMIC_OUTPUTS = ("energy.csv", "vtk", "checkpoint.npz")  # what only a dynamic run writes
+MAX_FRAMES = 1000  # VTK frames beyond it are warned of (each is a file of every disc)
 RUN_ID = "run_id"  # beside a run's VTK frames: which run wrote them
 
 
@@ -101,13 +103,23 @@ def run(args) -> dict:
         used = "--checkpoint-every" if every_ck else "--resume"
         raise checks.InputError(f"{used} applies to [run] mode = \"dynamic\" only; this scene's mode is {mode!r}")
     out = Path(args.out)
+    if mode != "dynamic":
+        stale = [n for n in DYNAMIC_OUTPUTS if (out / n).exists()]
+        if stale:
+            raise checks.InputError(f"out={str(out)!r} holds {', '.join(stale)} of an earlier dynamic run, which this "
+                                    f"{mode} run (it writes run.json only) would leave beside its result; allowed: "
+                                    "another folder, or remove them")
+    steps, every = cfg.get("steps", 10_000), cfg.get("record_every", 1000)
+    if mode == "dynamic" and steps // every > MAX_FRAMES:
+        checks.warn(f"[run] steps = {steps} with record_every = {every} writes {steps // every} VTK frames (one "
+                    f"per record), more than {MAX_FRAMES}: a larger record_every")
     sim = scene.build()
     res = {"scene": str(args.scene), "mode": mode, "particles": sim.dem.n, "bonds": sim.dem.bonds.n,
            "dt": sim.dt, "dt_crit": sim.dt_crit, "threads": sim.dem.threads, "blocks": sim.dem.blocks}
     if mode == "static":
         res.update(_plain(sim.solve_static()))
     elif mode == "relax":
-        res["steps"] = sim.relax(tol=cfg.get("tol", 1e-5), local_damping=cfg.get("local_damping", 0.7))
+        res["steps"] = sim.relax(tol=cfg.get("tol", 1e-5), local_damping=cfg.get("local_damping", RELAX_DAMPING))
         res.update(sim.energy())
     else:
         series = VtkSeries(out / "vtk")
@@ -115,7 +127,6 @@ def run(args) -> dict:
         for folder in (out, series.folder):  # what a killed run's writes left half done
             remove_temporaries(folder)
         run_id = uuid.uuid4().hex
-        steps, every = cfg.get("steps", 10_000), cfg.get("record_every", 1000)
         settings = {"steps": steps, "record_every": every, "checkpoint_every": every_ck, "threads": sim.dem.threads}
         if args.resume:
             history = sim.load_checkpoint(args.resume) or {}

@@ -38,7 +38,8 @@ def run(args) -> dict:
                         double=not args.single_notch)
     if args.damping is not None:
         checks.in_range("damping", args.damping, 0.0, 1.0, hi_open=True)
-    for r in args.radii:  # the user's radii are in mm: a refusal says so
+    checks.distinct("models", args.models)
+    for r in checks.distinct("radii", args.radii):  # the user's radii are in mm: a refusal says so
         try:
             discs_for_radius(checks.positive("radii", r) * 1e-3, specimen)
         except checks.InputError as exc:

@@ -157,7 +157,8 @@ def report(results: dict, fidelity: str, wall: float) -> str:
 
 def run(args) -> dict:
     t0 = time.perf_counter()
-    parts = [checks.choice("part", p.strip(), PARTS) for p in args.parts.split(",") if p.strip()]
+    parts = checks.distinct("parts", [checks.choice("parts", p.strip(), PARTS) for p in args.parts.split(",")
+                                      if p.strip()])
     if not parts:
         raise checks.InputError(f"parts={args.parts!r}: name at least one of {', '.join(PARTS)}")
     out = Path(args.out)

@@ -28,7 +28,7 @@ def add_parser(sub):
     p.add_argument("--platen-friction", type=float, default=None,
                    help="steel platens: interface mu (default 0.3; refused without platens)")
     p.add_argument("--safety", type=float, default=0.8,
-                   help="time step as a fraction of the critical one, in (0, 1] (default %(default)g)")
+                   help="time step as a fraction of the critical one, in [0.001, 1] (default %(default)g)")
     p.add_argument("--stiffness", choices=STIFFNESS, default="energy",
                    help="energy: the paper's one factor alpha = U_dem/U_fem on kn and ks (default); "
                         "two-parameter: ks/kn set for the material's nu, then one factor for E")
@@ -83,6 +83,11 @@ def run(args) -> dict:
                 print(f"{'its standard error':30s} {res['rate_check']['peak_change_se']}")
                 print(f"{'change of the mean peak':30s} {res['rate_check']['mean_peak_change']}")
         return res
+    unused = [o for o, given in (("--workers", getattr(args, "workers_given", False)),
+                                 ("--scheduler", args.scheduler is not None)) if given]
+    if unused:
+        checks.warn(f"{' and '.join(unused)}: not used by a single run (one seed, one replica); they spread the "
+                    "runs of --seeds or --replicas")
     res = run_ucs(strain_rate=args.strain_rate, out=args.out, **kw)
     if args.check_rate:
         res["rate_check"] = rate_check(res, strain_rate=args.strain_rate, **kw)

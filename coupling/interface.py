@@ -22,6 +22,7 @@ from numba import njit
 from brittle.dem.kernels import FAST, coulomb_cap, slip_loss
 
 KINDS = ("frictionless", "frictional", "bonded")
+MAX_FRICTION = 10.0  # the largest interface mu (a scene file's [interface] friction, --platen-friction)
 FRICTIONLESS, FRICTIONAL, BONDED = range(3)
 # slots of the interface ledger
 U_IFACE, D_IFACE, SUM_IFACE_FORCE = range(3)

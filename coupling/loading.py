@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 from brittle import checks
 
+MIN_PRESSURE = 1e3  # Pa: a smaller load is a pressure in MPa or kPa given as Pa
+
 
 def _check_ramp(load):
     checks.positive_int("ramp_steps", load.ramp_steps, minimum=0)
@@ -29,6 +31,9 @@ class Pressure:
         if checks.finite("value", self.value) == 0.0:
             raise checks.InputError("value=0.0: a Pressure load needs a non-zero pressure (> 0 compresses)")
         checks.physical("value", self.value, "pressure")
+        if abs(self.value) < MIN_PRESSURE:
+            checks.warn(f"Pressure value={self.value!r} Pa: below {MIN_PRESSURE:g} Pa, nothing against a rock's MPa "
+                        "stiffness and strength; MPa or kPa meant as Pa? (values are Pa: 1 MPa is 1e6)")
         _check_ramp(self)
 
 

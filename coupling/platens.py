@@ -22,28 +22,48 @@ MODELS = ("fe-dynamic", "fe-static", "rigid")
 SIDES = ("bottom", "top")
 
 
+# the platen's parameters a user may give (SI), the same for the Python API and scene files
+RANGES = {"thickness": (1e-5, 10.0, "m"), "E": (1e6, 1e15, "Pa"), "nu": (-0.99, 0.499, ""),
+          "rho": (1.0, 1e6, "kg/m^3"), "elements_along_width": (2, 100_000, "")}
+FE_ONLY = ("E", "nu", "elements_along_width")  # a rigid platen has no elasticity and no mesh
+
+
 @dataclass(frozen=True)
 class PlatenSpec:
     """Steel platen defaults (docs/theory.md, 'Conventions'): as wide as the specimen, 2 cm thick. Models:
     'fe-dynamic' (explicit, lumped mass: the ledger closes), 'fe-static' (equilibrium by a
     Newton step after each particle step: cheaper per step for stiff platens, its ledger
-    carries a loading-rate error), 'rigid'. Static solves use K whatever the model."""
+    carries a loading-rate error), 'rigid' (a body of mass rho x thickness x width: it takes
+    no E, nu or mesh, which stay None). Static solves use K whatever the model."""
 
     model: str = "fe-dynamic"
     thickness: float = STEEL_THICKNESS
-    E: float = STEEL_E
-    nu: float = STEEL_NU
+    E: float | None = None      # FE platens: default steel STEEL_E
+    nu: float | None = None     # FE platens: default STEEL_NU
     rho: float = STEEL_RHO
     elements_along_width: int | None = None  # FE mesh; None: about one element per 2 particle diameters
 
     def __post_init__(self):
         checks.choice("platen model", self.model, MODELS)
-        checks.positive("platen thickness", self.thickness)
-        checks.positive("platen E", self.E)
-        checks.in_range("platen nu", self.nu, -1.0, 0.5, lo_open=True, hi_open=True)
-        checks.positive("platen rho", self.rho)
-        if self.elements_along_width is not None:
-            checks.positive_int("elements_along_width", self.elements_along_width, minimum=2)
+        if self.model == "rigid":
+            given = [k for k in FE_ONLY if getattr(self, k) is not None]
+            if given:
+                raise checks.InputError(f"platen {', '.join(f'{k}={getattr(self, k)!r}' for k in given)}: not used "
+                                        "by a rigid platen (a body of mass rho x thickness x width, no mesh); "
+                                        "remove them")
+        else:
+            object.__setattr__(self, "E", STEEL_E if self.E is None else self.E)
+            object.__setattr__(self, "nu", STEEL_NU if self.nu is None else self.nu)
+        for k, (lo, hi, unit) in RANGES.items():
+            v = getattr(self, k)
+            if v is None:
+                continue
+            if k == "elements_along_width":
+                checks.positive_int(k, v, minimum=lo)
+            v = checks.finite(f"platen {k}", v)
+            if not lo <= v <= hi:
+                raise checks.InputError(f"platen {k}={v!r} is outside the allowed range [{lo:g}, {hi:g}] {unit}"
+                                        .rstrip() + (" (values are SI)" if unit else ""))
 
 
 @dataclass

@@ -41,6 +41,10 @@ from brittle.dem.protocol import RunProtocol
 from brittle.dem.simulation import LEDGER_KEYS, Simulation, balance, boundary_dofs, force_ratio, relax
 from brittle.digest import canonical, source_digest
 
+MIN_SAFETY = 1e-3  # the smallest time-step fraction: below it a run is millions of steps of nothing
+COVERAGE = 0.9     # the least part of the box width the discs should span under platens
+LOOSE = 0.1        # the largest share of discs without a bond that passes unremarked
+
 
 @dataclass
 class Scene:
@@ -69,6 +73,12 @@ class Scene:
                                          # ramped with the load, together with the axial one
 
     def __post_init__(self):
+        if not isinstance(self.packing, Packing):
+            raise checks.InputError(f"packing={self.packing!r} must be a Packing (random_packing, Packing.load, ...)")
+        if not isinstance(self.material, Material):
+            raise checks.InputError(f"material={self.material!r} must be a Material(...)")
+        if self.platens is not None and not isinstance(self.platens, PlatenSpec):
+            raise checks.InputError(f"platens={self.platens!r} must be a PlatenSpec(...) or None")
         checks.choice("stiffness", self.stiffness, STIFFNESS_RULES)
         checks.choice("interface", self.interface, itf.KINDS)
         if not isinstance(self.loading, (Pressure, Velocity, Servo)):
@@ -76,6 +86,37 @@ class Scene:
         checks.positive_int("quasi_static_every", self.quasi_static_every)
         checks.positive("shear_calibration", self.shear_calibration)
         checks.non_negative("confinement", self.confinement)
+        if not np.isscalar(self.calibration) and np.ndim(self.calibration) != 1:
+            raise checks.InputError(f"calibration={self.calibration!r} must be a number or one factor per bond")
+        if isinstance(self.gravity, (str, bytes)) or np.shape(self.gravity) != (2,):
+            raise checks.InputError(f"gravity={self.gravity!r} must be (gx, gy) in m/s^2, e.g. (0.0, -9.81)")
+        for name, g in zip(("gravity gx", "gravity gy"), self.gravity):
+            checks.finite(name, g)
+        self._check_interface()
+        if self.material.fracture_energy > 0 and self.bond_model == "brittle" and not self.fracture_correction:
+            checks.warn(f"fracture_energy={self.material.fracture_energy:g} J/m^2 is not used by brittle bonds "
+                        "without fracture_correction (a break dissipates the bond's stored energy); use "
+                        "bond_model='softening' or fracture_correction=True, or leave it out")
+
+    def _check_interface(self):
+        """The interface options against the platens and the loading: a compression-only
+        interface cannot pull the specimen (the platen would leave it)."""
+        if self.platens is None:
+            if self.interface != "frictionless" or self.interface_friction is not None:
+                raise checks.InputError(f"interface={self.interface!r}, interface_friction={self.interface_friction!r}"
+                                        ": not used with platens=None (no platen, no interface); remove them")
+            return
+        if self.interface_friction is not None and self.interface != "frictional":
+            raise checks.InputError(f"interface_friction={self.interface_friction!r} is not used by interface="
+                                    f"{self.interface!r}; allowed with interface='frictional' only")
+        load = self.loading
+        pulls = (isinstance(load, Pressure) and load.value < 0) or (isinstance(load, Velocity) and load.value > 0)
+        if pulls and self.interface != "bonded":
+            kind = "Pressure" if isinstance(load, Pressure) else "Velocity"
+            raise checks.InputError(f"loading={kind}({load.value:g}) pulls the platen off the specimen, but "
+                                    f"interface={self.interface!r} carries compression only; allowed: a "
+                                    f"compressive load ({'> 0' if kind == 'Pressure' else '< 0'}) or "
+                                    "interface='bonded' for tension")
 
     def build(self) -> CoupledRun:
         return CoupledRun(self)
@@ -95,6 +136,15 @@ def _differences(a, b, where="") -> list[str]:
         name = where.rstrip(".")
         return ["the code differs (another version of brittle)" if name == "code" else f"{name} {a!r} -> {b!r}"]
     return []
+
+
+def _json_entry(path, d: dict, key: str):
+    """A checkpoint's JSON entry (its fingerprint, its history); a damaged one is refused."""
+    try:
+        return json.loads(str(d[key])) if key in d else None
+    except ValueError as exc:
+        raise checks.InputError(f"checkpoint {str(path)!r}: its {key} is not JSON ({exc}); allowed: a checkpoint "
+                                "brittle wrote") from None
 
 
 def calibration_scene(packing: Packing, **kw) -> Scene:
@@ -119,6 +169,11 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
         bonds.scale_stiffness(scene.calibration)
         bonds.ks *= scene.shear_calibration
         bonds.set_strength(mat)
+        loose = int(np.count_nonzero(np.bincount(np.concatenate([bonds.i, bonds.j]), minlength=p.n) == 0))
+        if loose > LOOSE * p.n:
+            checks.warn(f"{loose} of {p.n} discs have no bond (area fraction {p.area_fraction:.3g}): they do not "
+                        f"touch a neighbour within gap={gap:g} m, and a static solve finds them a mechanism; a "
+                        "denser packing, or a box in the packing's units")
         contacts = scene.contacts if scene.contacts is not None else bool(
             np.isfinite(mat.tensile_strength) or np.isfinite(mat.cohesion))
         self.dem = Simulation(p.x, p.y, p.r, bonds, mat, contacts=contacts, skin=scene.skin,
@@ -142,8 +197,11 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
             raise checks.InputError("no spring and no possible contact: the scene has no time scale "
                                     "(enable contacts or add bonds)")
         self.dem.dt_crit, self.dem.limiting_dof = self.dt_crit, limit
-        self.dt = checks.in_range("safety", scene.safety, 0.0, 1.0, lo_open=True) * self.dem.damped_dt_crit
+        self.dt = checks.in_range("safety", scene.safety, MIN_SAFETY, 1.0) * self.dem.damped_dt_crit
         self.ramp_steps = 0 if self.servo else self._ramp_steps(load)
+        self._check_drive(load)
+        if self.pl is not None:
+            self._check_coverage()
         self.dem.ramp_steps = self.ramp_steps
         self.iout = np.zeros(3)
         self._qs_solver = None
@@ -164,7 +222,32 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
     # ----- set-up -------------------------------------------------------------
     def _ramp_steps(self, load) -> int:
         """The load ramp in steps: load.ramp_steps, or int(load.ramp_time / dt)."""
-        return int(load.ramp_steps) or int(load.ramp_time / self.dt)
+        if load.ramp_steps:
+            return checks.step_count(f"ramp_steps={load.ramp_steps}", load.ramp_steps, self.dt)
+        return checks.step_count(f"ramp_time={load.ramp_time:g} s", load.ramp_time // self.dt, self.dt)
+
+    def _check_drive(self, load):
+        """A prescribed speed (a Velocity, a Servo's max_velocity) that moves the driven body
+        more than the watchdog's one-step limit (dem.layout.RUNAWAY_FRACTION x the smallest
+        radius) is refused here, not found unstable at its first step."""
+        speed = load.max_velocity if self.servo else abs(load.value) if isinstance(load, Velocity) else 0.0
+        limit = self.dem.dx_limit
+        if speed * self.dt > limit:
+            raise checks.InputError(
+                f"the prescribed velocity {speed:.4g} m/s moves the driven body {speed * self.dt:.3g} m in one step "
+                f"(dt = {self.dt:.3g} s), more than {kr.RUNAWAY_FRACTION:g} x the smallest radius ({limit:.3g} m): "
+                f"lower the loading velocity below {limit / self.dt:.3g} m/s")
+
+    def _check_coverage(self):
+        """Platens span the box width: discs that span much less of it carry the whole
+        platen load on their part (a packing file's box in other units, a wide box)."""
+        p = self.packing
+        x0, _, x1, _ = p.extent
+        spans = (x1 - x0) / p.width
+        if spans < COVERAGE:
+            checks.warn(f"the discs span {x1 - x0:.3g} m of the box width {p.width:.3g} m ({spans:.0%}), but the "
+                        "platens span the whole width: the load acts over the box width; give the box the discs "
+                        "fill")
 
     def _held(self):
         """Discs with two bonds or more: a support or load on a rattler or a dangling disc
@@ -223,8 +306,8 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
         self.pl = build_platens(spec, p.width, lo, hi, mat.thickness, load=self.load, n_el=n_el)
         self.kind = itf.KINDS.index(self.scene.interface)
         self.iface = self._interface_contacts(gap, None)
-        self.mu_i = mat.mu if self.scene.interface_friction is None else checks.non_negative(
-            "interface_friction", self.scene.interface_friction)
+        self.mu_i = mat.mu if self.scene.interface_friction is None else checks.in_range(
+            "interface_friction", self.scene.interface_friction, 0.0, itf.MAX_FRICTION)
         if self.kind == itf.FRICTIONLESS:
             # the specimen may slide as a whole: pin the bottom-face particle nearest the centre in x
             it = self.iface
@@ -391,6 +474,7 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
             d["platen_load_prev"] = self._platen_load_prev
         d["fingerprint"] = np.array(json.dumps(self.fingerprint(), sort_keys=True))  # JSON: exact float reprs
         d["history"] = np.array(json.dumps(history))
+        checks.writable_folder(f"save_checkpoint path={str(path)!r}: its folder", Path(path).parent)
         with atomic_path(path, suffix=".npz") as tmp:
             np.savez(tmp, **d)
         return Path(path)
@@ -409,7 +493,8 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
         if "fingerprint" not in d:
             raise checks.InputError(f"checkpoint {str(path)!r} carries no scene fingerprint: it was written by another "
                                     "version of brittle")
-        differ = _differences(json.loads(str(d["fingerprint"])), self.fingerprint())
+        saved = {k: _json_entry(path, d, k) for k in ("fingerprint", "history")}
+        differ = _differences(saved["fingerprint"], self.fingerprint())
         if differ:
             raise checks.InputError(f"checkpoint {str(path)!r} belongs to another scene: " + "; ".join(differ[:8])
                                     + ("; ..." if len(differ) > 8 else "") + " (checkpoint -> this run)")
@@ -421,7 +506,7 @@ class CoupledRun(LinearSystem, QuasiStaticPlatens, RunProtocol):
             self.iface = {k[6:]: v for k, v in d.items() if k.startswith("iface_")}
             self._platen_load_prev = d["platen_load_prev"]
             self._qs_solver = None
-        return json.loads(str(d["history"]))
+        return saved["history"]
 
     # ----- results ------------------------------------------------------------
     def energy(self) -> dict:

@@ -29,13 +29,14 @@ from pathlib import Path
 
 import tomllib
 
-from brittle.checks import PHYSICAL, InputError
-from brittle.coupling.interface import KINDS
+from brittle.checks import MAX_STEPS, PHYSICAL, InputError
+from brittle.coupling.interface import KINDS, MAX_FRICTION
+from brittle.coupling.platens import FE_ONLY, PlatenSpec
 from brittle.coupling.platens import MODELS as PLATEN_MODELS
-from brittle.coupling.platens import PlatenSpec
+from brittle.coupling.platens import RANGES as PLATEN_RANGES
 from brittle.coupling.scene import Pressure, Scene, Velocity
 from brittle.dem.bonds import STIFFNESS_RULES
-from brittle.dem.material import Material
+from brittle.dem.material import MIN_STRENGTH, Material
 from brittle.dem.packing import METHODS, Packing, hex_lattice, random_packing, square_lattice
 from brittle.dem.simulation import BOND_MODELS
 
@@ -49,8 +50,8 @@ SCHEMA = {
                 "method": (str, None, None, METHODS)},
     "material": {"E": (float, *PHYSICAL["E"]), "nu": (float, -0.99, 0.499, ""),
                  "rho": (float, *PHYSICAL["rho"]), "thickness": (float, *PHYSICAL["thickness"]),
-                 "tensile_strength": (float, 1e-3, INF, "Pa"),
-                 "cohesion": (float, 1e-3, INF, "Pa"), "friction_angle": (float, 0.0, 89.9, "deg"),
+                 "tensile_strength": (float, MIN_STRENGTH, INF, "Pa"),
+                 "cohesion": (float, MIN_STRENGTH, INF, "Pa"), "friction_angle": (float, 0.0, 89.9, "deg"),
                  "contact_friction": (float, 0.0, 10.0, ""), "fracture_energy": (float,
                                                                            *PHYSICAL["fracture_energy"])},
     "bonds": {"stiffness": (str, None, None, STIFFNESS_RULES), "calibration": (float, 1e-6, 1e6, ""),
@@ -58,15 +59,13 @@ SCHEMA = {
               "gap": (float, -1.0, 1.0, "m"), "model": (str, None, None, tuple(BOND_MODELS)),
               "fracture_correction": (bool, None, None, "")},
     "platens": {"model": (str, None, None, PLATEN_MODELS + ("none",)),
-                "thickness": (float, 1e-5, 10.0, "m"), "E": (float, 1e6, 1e15, "Pa"),
-                "nu": (float, -0.99, 0.499, ""), "rho": (float, 1.0, 1e6, "kg/m^3"),
-                "elements_along_width": (int, 2, 100_000, "")},
+                **{k: (int if k == "elements_along_width" else float, *v) for k, v in PLATEN_RANGES.items()}},
     "interface": {"kind": (str, None, None, KINDS),
-                  "friction": (float, 0.0, 10.0, "")},
+                  "friction": (float, 0.0, MAX_FRICTION, "")},
     "loading": {"type": (str, None, None, ("pressure", "velocity")), "value": (float, -1e10, 1e10, "Pa or m/s"),
                 "ramp_steps": (int, 0, 10**9, "steps"), "ramp_time": (float, 0.0, 1e6, "s"),
                 "confinement": (float, 0.0, 1e10, "Pa")},
-    "run": {"mode": (str, None, None, ("static", "relax", "dynamic")), "steps": (int, 1, 10**10, "steps"),
+    "run": {"mode": (str, None, None, ("static", "relax", "dynamic")), "steps": (int, 1, MAX_STEPS, "steps"),
             "tol": (float, 1e-14, 1.0, ""), "local_damping": (float, 0.0, 0.99, ""),
             "viscous_damping": (float, 0.0, 1e9, "1/s"), "safety": (float, 1e-3, 1.0, ""),
             "record_every": (int, 1, 10**9, "steps"), "contacts": (bool, None, None, ""),
@@ -74,9 +73,10 @@ SCHEMA = {
 }
 
 
+RELAX_DAMPING = 0.7  # [run] local_damping of mode = 'relax' (cases.run_scene)
 # [run] keys and the modes that use them; any other mode refuses them
 RUN_ONLY = ((("steps", "record_every"), ("dynamic",)), (("tol",), ("relax",)),
-            (("local_damping", "viscous_damping", "safety"), ("relax", "dynamic")))
+            (("local_damping", "viscous_damping", "safety", "contacts"), ("relax", "dynamic")))
 
 
 def _check(section, key, value, where):
@@ -130,7 +130,10 @@ def _packing(cfg, base: Path) -> Packing:
     if "file" in cfg:
         _unused("packing", cfg, ("generator", "n", "width", "height", "radius", "std", "seed", "method"),
                 "with file (the packing is read)")
-        return Packing.load((base / cfg["file"]) if not Path(cfg["file"]).is_absolute() else cfg["file"])
+        try:
+            return Packing.load((base / cfg["file"]) if not Path(cfg["file"]).is_absolute() else cfg["file"])
+        except InputError as exc:
+            raise InputError(f"[packing] file = {cfg['file']!r}: {exc}") from None
     need = [k for k in ("n", "width", "height") if k not in cfg]
     if need:
         raise InputError(f"[packing] needs 'file' or a generator with {', '.join(need)}")
@@ -155,7 +158,7 @@ def scene_from_file(path) -> tuple[Scene, dict]:
     if model == "none":
         _unused("platens", pl, tuple(pl), "with model = \"none\"")
     elif model == "rigid":
-        _unused("platens", pl, ("E", "nu", "elements_along_width"),
+        _unused("platens", pl, FE_ONLY,
                 "by a rigid platen (a body of mass rho x thickness x width, no mesh)")
     run = cfg.get("run", {})
     mode = run.get("mode", "static")
@@ -165,11 +168,20 @@ def scene_from_file(path) -> tuple[Scene, dict]:
     load = cfg.get("loading", {})
     if mode == "static":
         _unused("loading", load, ("ramp_steps", "ramp_time"), "by mode = 'static' (one solve under the full load)")
+    if mode == "relax" and run.get("local_damping", RELAX_DAMPING) == 0 and not run.get("viscous_damping"):
+        raise InputError("[run] local_damping = 0 with mode = 'relax' and no viscous_damping: an undamped "
+                         "relaxation rings for ever and never converges; allowed: local_damping in (0, 0.99] "
+                         f"(default {RELAX_DAMPING:g})")
+    iface = cfg.get("interface", {})
+    if model == "none":
+        _unused("interface", iface, tuple(iface), "with [platens] model = \"none\" (no platen, no interface)")
+    elif iface.get("kind", "frictionless") != "frictional":
+        _unused("interface", iface, ("friction",), f"by kind = {iface.get('kind', 'frictionless')!r} (only by "
+                "'frictional')")
     kind = load.get("type", "pressure")
     value = load.get("value", 1e6)
     loading = (Pressure if kind == "pressure" else Velocity)(value, load.get("ramp_steps", 0),
                                                              load.get("ramp_time", 0.0))
-    iface = cfg.get("interface", {})
     scene = Scene(_packing(cfg["packing"], Path(path).parent), mat, stiffness=bonds.get("stiffness", "baseline"),
                   calibration=bonds.get("calibration", 1.0), shear_calibration=bonds.get("shear_calibration", 1.0),
                   gap=bonds.get("gap"),

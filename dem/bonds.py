@@ -84,7 +84,15 @@ class Bonds:
 
     def scale_stiffness(self, factor) -> None:
         """Multiply kn and ks by a global (scalar) or per-bond (array) calibration factor."""
-        f = np.broadcast_to(np.asarray(factor, dtype=float), self.kn.shape)
+        try:
+            f = np.asarray(factor, dtype=float)
+        except (TypeError, ValueError):
+            f = None
+        if f is None or f.ndim > 1 or (f.ndim == 1 and f.size != self.kn.size):
+            shape = "not numbers" if f is None else f"shape {f.shape}"
+            raise checks.InputError(f"calibration: {shape} for {self.kn.size} bonds; allowed: one number, or one "
+                                    "factor per bond")
+        f = np.broadcast_to(f, self.kn.shape)
         if not np.all(np.isfinite(f)) or np.any(f <= 0):
             raise checks.InputError(f"calibration factor must be finite and > 0, got min {f.min()!r}")
         self.kn *= f

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 from brittle import checks
 
+MIN_STRENGTH = 1e3  # Pa: a bond strength below 1 kPa is a strength in MPa given as Pa
+
 
 @dataclass(frozen=True)
 class Material:
@@ -35,9 +37,14 @@ class Material:
         checks.in_range("nu", self.nu, -1.0, 0.5, lo_open=True, hi_open=True)
         for name in ("tensile_strength", "cohesion"):
             v = getattr(self, name)
-            if not (v > 0):
-                raise checks.InputError(f"{name}={v!r} must be > 0 (inf: unbreakable)")
+            if v != math.inf and checks.finite(name, v) < MIN_STRENGTH:
+                raise checks.InputError(f"{name}={v!r} Pa; allowed: >= {MIN_STRENGTH:g} Pa (values are SI: 3 MPa is "
+                                        "3e6), or inf: unbreakable")
         checks.in_range("friction_angle", self.friction_angle, 0.0, 90.0, hi_open=True)
+        if 0 < self.friction_angle < 1:
+            checks.warn(f"friction_angle={self.friction_angle!r} deg: below 1 degree, an angle in radians? "
+                        f"({self.friction_angle!r} rad is {math.degrees(self.friction_angle):.3g} deg; the angle "
+                        "is in degrees)")
         checks.non_negative("fracture_energy", self.fracture_energy)
         if self.contact_friction is not None:
             checks.non_negative("contact_friction", self.contact_friction)

@@ -23,9 +23,13 @@ import numpy as np
 from brittle.checks import InputError, in_range, positive, positive_int
 
 # Element counts a target may ask for: below MIN_TARGET a 0.5 % tolerance is less
-# than one element; above MAX_TARGET the mesh is absurd for this 2D reference.
+# than one element; above MAX_TARGET the mesh is absurd for this 2D reference (and the
+# dozen meshes of mesh_to_target's search take many minutes).
 MIN_TARGET = 200
-MAX_TARGET = 5_000_000
+MAX_TARGET = 1_000_000
+# a target's elements must lie at least MIN_ACROSS deep across the layer's shorter side:
+# fewer, and a change of h adds or removes whole rows, so the count jumps past the target
+MIN_ACROSS = 4
 _TRIANGLE, _LINE = 2, 1  # gmsh element type codes (3-node triangle, 2-node line)
 
 
@@ -212,6 +216,13 @@ def mesh_to_target(width: float, layers, target: int, region: str, rtol: float =
     layer = layers[names.index(region)]
     area = width * (layer.y1 - layer.y0)
     h = math.sqrt(4.0 * area / (math.sqrt(3.0) * target))
+    short = min(width, layer.y1 - layer.y0)
+    if short < MIN_ACROSS * h:
+        need = math.ceil(target * (MIN_ACROSS * h / short) ** 2)
+        raise InputError(f"elements={target} in the {width:g} x {layer.y1 - layer.y0:g} m {region}: elements of "
+                         f"size {h:.3g} m lie fewer than {MIN_ACROSS} across its {short:g} m side, and no mesh meets "
+                         f"the count; allowed: at least {need} elements here" +
+                         (f" (at most {MAX_TARGET}: a less elongated specimen)" if need > MAX_TARGET else ""))
     small, large = 0.0, math.inf  # bracket: counts above / below target
     prev = None
     best = None

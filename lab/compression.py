@@ -32,9 +32,10 @@ from brittle import checks
 from brittle.atomic import write_json
 from brittle.calibration.elastic import RATIO_RANGE, two_parameter
 from brittle.calibration.energy import macro_moduli
+from brittle.coupling.interface import MAX_FRICTION
 from brittle.coupling.output import VtkSeries, write_csv
 from brittle.coupling.platens import PlatenSpec
-from brittle.coupling.scene import Pressure, Scene, Velocity
+from brittle.coupling.scene import MIN_SAFETY, Pressure, Scene, Velocity
 from brittle.dem import indices
 from brittle.dem.bonds import BROKEN_SHEAR
 from brittle.dem.material import Material
@@ -60,6 +61,19 @@ MAX_HOLD_TRANSITS = 200
 
 
 STIFFNESS = ("energy", "two-parameter")  # stiffness_factors
+
+# a quasi-static test: the strain limit reached in at least MIN_TRANSITS wave transits of the
+# specimen height. Driving the top at v launches a stress wave rho c v; over the time T to the
+# strain limit eps the quasi-static stress reaches E eps, so the wave's share is
+# rho c v / (E eps) = H / (c T) = 1 / transits: 20 transits keep it near 5 % (the default
+# 0.025 /s gives about 1600)
+MIN_TRANSITS = 20
+# the E, nu fit takes the records between 10 and 50 % of the peak (summarize): at least
+# MIN_RECORDS over the strain range leave it several points on a linear rise to the peak
+MIN_RECORDS = 20
+LAST_FALL = 0.95  # a peak is a strength once the stress fell below this fraction of it
+MIN_CONFINEMENT = 1e3  # Pa: a lateral pressure below 1 kPa is a pressure in MPa given as Pa
+RAMP_FRACTION = 0.05  # the velocity ramp: this fraction of the time to 1000 microstrain
 
 
 def energy_alpha(pack, material: Material) -> float:
@@ -101,6 +115,10 @@ def check_options(*, particles=UCS_PARTICLES, platens="none", top="free", confin
     checks.choice("platens", platens, ("none", "steel"))
     checks.choice("top", top, ("free", "held"))
     confinement = checks.non_negative("confinement", confinement)
+    if 0 < confinement < MIN_CONFINEMENT:
+        raise checks.InputError(f"confinement={confinement:g} Pa is below {MIN_CONFINEMENT:g} Pa, nothing against a "
+                                "rock's MPa strength: MPa meant as Pa? (values are Pa: 2 MPa is 2e6); allowed: 0 or "
+                                f">= {MIN_CONFINEMENT:g} Pa")
     if top != "free" and platens != "none":
         raise checks.InputError(f"top={top!r} applies to the particle supports only, allowed with platens='none'; "
                                 "with steel platens the top end is set by platen_friction")
@@ -109,16 +127,21 @@ def check_options(*, particles=UCS_PARTICLES, platens="none", top="free", confin
                                 "its share of the lateral pressure; allowed: top='free'")
     checks.positive("strain_rate", strain_rate)
     checks.positive("strain_limit", strain_limit)
-    checks.positive_int("records", records)
+    ramp = RAMP_FRACTION * 1e-3
+    if strain_limit <= ramp:
+        raise checks.InputError(f"strain_limit={strain_limit:g} ends within the load ramp (its first {ramp:g} of "
+                                f"strain, at a rising velocity); allowed: > {ramp:g} (a test through the peak "
+                                "needs about 1e-3)")
+    checks.positive_int("records", records, minimum=MIN_RECORDS)
     checks.positive_int("frames", frames)
-    checks.non_negative("platen_friction", platen_friction)
+    checks.in_range("platen_friction", platen_friction, 0.0, MAX_FRICTION)
     checks.in_range("local_damping", local_damping, 0.0, 1.0, hi_open=True)
-    checks.in_range("safety", safety, 0.0, 1.0, lo_open=True)
+    checks.in_range("safety", safety, MIN_SAFETY, 1.0)
     checks.positive("calm", calm)
     checks.positive_int("max_hold", max_hold)
 
 
-def build(pack, material, *, platens="none", strain_rate=STRAIN_RATE, ramp_fraction=0.05, alpha=1.0,
+def build(pack, material, *, platens="none", strain_rate=STRAIN_RATE, ramp_fraction=RAMP_FRACTION, alpha=1.0,
           shear_calibration=1.0, platen_friction=0.3, local_damping=0.7, safety=0.8, skin=None,
           platen_model="fe-dynamic", top="free", confinement=0.0):
     """The loaded scene: top velocity v = strain_rate * H, ramped over ramp_fraction of the
@@ -229,15 +252,24 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     check_options(particles=particles, platens=platens, top=top, confinement=confinement, strain_rate=strain_rate,
                   strain_limit=strain_limit, records=records, frames=frames, platen_friction=platen_friction,
                   local_damping=local_damping, safety=safety, calm=calm, max_hold=max_hold)
+    if not isinstance(material, Material):
+        raise checks.InputError(f"material={material!r} must be a Material(...)")
+    if out is not None:
+        checks.writable_folder("out", out)
     pack = ucs_pack(particles, seed)
+    check_transits(strain_limit, strain_rate, pack.extent[3] - pack.extent[1], material)
     factors = stiffness_factors(pack, material, stiffness)
-    run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=factors["alpha"],
-                shear_calibration=factors["shear_calibration"], local_damping=local_damping,
-                platen_friction=platen_friction, safety=safety, skin=skin, platen_model=platen_model, top=top,
-                confinement=confinement)
+    try:
+        run = build(pack, material, platens=platens, strain_rate=strain_rate, alpha=factors["alpha"],
+                    shear_calibration=factors["shear_calibration"], local_damping=local_damping,
+                    platen_friction=platen_friction, safety=safety, skin=skin, platen_model=platen_model, top=top,
+                    confinement=confinement)
+    except checks.TooManySteps as exc:  # the ramp, a fraction of the loading time
+        raise checks.TooManySteps(f"strain_rate={strain_rate:g} 1/s: its load {exc}") from None
     probe = Probe(run)
     box = pack.extent
-    total_steps = int(strain_limit / strain_rate / run.dt) + run.ramp_steps  # steps with the top moving
+    total_steps = checks.step_count(f"strain_limit={strain_limit:g} at strain_rate={strain_rate:g} 1/s",
+                                    strain_limit / strain_rate / run.dt + run.ramp_steps, run.dt)  # the top moving
     if total_steps < records:
         raise checks.InputError(f"strain_rate={strain_rate:g} 1/s reaches strain_limit={strain_limit:g} in "
                                 f"{total_steps} steps, fewer than records={records}: lower the strain rate (a "
@@ -313,6 +345,21 @@ def run_ucs(*, particles=UCS_PARTICLES, platens="none", strain_rate=STRAIN_RATE,
     return res
 
 
+def check_transits(strain_limit, strain_rate, height, material) -> float:
+    """Wave transits of the specimen height (c = sqrt(E/rho)) until the strain limit: refused
+    below one (no quasi-static stress at all), warned of below MIN_TRANSITS."""
+    n = strain_limit / strain_rate * material.wave_speed / height
+    said = (f"strain_rate={strain_rate:g} 1/s reaches strain_limit={strain_limit:g} in {n:.3g} wave transits of "
+            f"the {height:g} m specimen")
+    if n < 1:
+        raise checks.InputError(f"{said}: not a quasi-static test; lower the strain rate (a quasi-static test runs "
+                                f"well below 1 /s)")
+    if n < MIN_TRANSITS:
+        checks.warn(f"{said}, fewer than {MIN_TRANSITS}: inertia adds about {1 / n:.0%} of the stress (E and the "
+                    "peak read high); lower the strain rate")
+    return n
+
+
 def _linear_fit(x, y):
     A = np.column_stack([x, np.ones_like(x)])
     return np.linalg.lstsq(A, y, rcond=None)[0][0]
@@ -328,6 +375,14 @@ def summarize(run, rows, p1, peak, pack, factors, box, strict=None) -> dict:
     slope = _linear_fit(e[lin], s[lin]) if lin.sum() >= 2 else float("nan")
     ratio = _linear_fit(e[lin], lat[lin]) if lin.sum() >= 2 else float("nan")  # expansion over shortening
     E, nu = macro_moduli(ratio, -1.0, slope)
+    if lin.sum() < 2:
+        checks.warn(f"{lin.sum()} record(s) between 10 and 50 % of the peak stress: too few for the E, nu fit "
+                    "(youngs_modulus, poisson_ratio are null); more records or a larger strain_limit")
+    after = s[np.array([r["step"] for r in rows]) > peak[3]]
+    if peak[0] > 0 and not np.any(after < LAST_FALL * peak[0]):
+        checks.warn(f"the stress never fell below {LAST_FALL:.0%} of its maximum {peak[0]:.4g} Pa after it (to the "
+                    f"last record at strain {rows[-1]['strain']:.3g}): peak_stress is the last stress reached, not a "
+                    "strength; raise strain_limit (or the material does not break)")
     theta = 45.0 + 0.5 * run.scene.material.friction_angle  # Mohr-Coulomb plane to the minor stress (x)
     final = rows[-1]
     res = {"particles": int(pack.n), "bonds": int(run.dem.bonds.n), **factors,
@@ -433,17 +488,52 @@ def analyse(out, widths=(1, 2, 4, 8, 16)) -> dict:
     from brittle.dem.bonds import install_bonds
 
     out = Path(out)
-    with open(out / "ucs.json") as f:
-        peak = json.load(f)  # the run: its packing, and the peak as run_ucs tracked it (between records too)
+    if not out.is_dir():
+        raise checks.InputError(f"results={str(out)!r} is not a folder; allowed: the --out folder of a finished "
+                                "`brittle ucs` run")
+
+    def damaged(name, why):
+        return checks.InputError(f"{out / name}: {why}; allowed: the file a finished `brittle ucs --out` run "
+                                 "writes (run it again)")
+
+    def table(name, keys, rows_needed):
+        """The columns `keys` of a CSV the run wrote, as float arrays."""
+        try:
+            with open(out / name, newline="") as f:
+                reader = csv.DictReader(f)
+                rows = list(reader)
+                missing = sorted(set(keys) - set(reader.fieldnames or ()))
+                if missing:
+                    raise damaged(name, f"no column {', '.join(missing)}" if reader.fieldnames else "empty")
+                if len(rows) < rows_needed:
+                    raise damaged(name, "no records")
+                return {k: np.array([float(r[k]) for r in rows]) for k in keys}
+        except FileNotFoundError:
+            raise damaged(name, "missing") from None
+        except (ValueError, TypeError) as exc:  # a cut row: float(None) or float('')
+            raise damaged(name, f"a row is not numbers ({exc})") from None
+
+    try:
+        peak = json.loads((out / "ucs.json").read_text())  # the run: its packing, and its peak (between records)
+    except FileNotFoundError:
+        raise damaged("ucs.json", "missing") from None
+    except ValueError as exc:  # JSONDecodeError
+        raise damaged("ucs.json", f"not JSON ({exc})") from None
+    if isinstance(peak, dict) and "stopped" in peak:
+        raise damaged("ucs.json", f"the run stopped ({peak['stopped']}) before its summary")
+    try:
+        for k in ("particles", "seed", "peak_stress", "step_at_peak"):
+            checks.finite(k, peak[k])
+    except (checks.InputError, KeyError, TypeError) as exc:
+        raise damaged("ucs.json", f"not a finished run's summary ({type(exc).__name__}: {exc})") from None
     pack = ucs_pack(peak["particles"], peak["seed"])
     bonds = install_bonds(pack.x, pack.y, pack.r, pack.default_gap, UCS_MATERIAL.thickness)
     box = pack.extent
-    with open(out / "breaks_all.csv") as f:
-        rows = list(csv.DictReader(f))
-    br = {k: np.array([float(r[k]) for r in rows]) for k in ("bond", "step", "mode", "x", "y", "area")}
-    with open(out / "ucs_series.csv") as f:
-        ser = list(csv.DictReader(f))
-    step, stress, strain = (np.array([float(r[k]) for r in ser]) for k in ("step", "stress", "strain"))
+    br = table("breaks_all.csv", ("bond", "step", "mode", "x", "y", "area"), 0)
+    ser = table("ucs_series.csv", ("step", "stress", "strain"), 1)
+    step, stress, strain = ser["step"], ser["stress"], ser["strain"]
+    if br["bond"].size and (br["bond"].min() < 0 or br["bond"].max() >= bonds.n):
+        raise damaged("breaks_all.csv", f"bond ids outside the run's {bonds.n} bonds")
     bi, d = br["bond"].astype(np.int64), 2.0 * float(pack.r.mean())
 
     def state(s):
@@ -464,7 +554,7 @@ def analyse(out, widths=(1, 2, 4, 8, 16)) -> dict:
                 "cluster_covariance_deg": indices.crack_direction(x[pen.members], y[pen.members],
                                                                   a[pen.members]).angle_deg}
 
-    after = [i for i in range(len(ser)) if step[i] > peak["step_at_peak"] and stress[i] < peak["peak_stress"]
+    after = [i for i in range(len(step)) if step[i] > peak["step_at_peak"] and stress[i] < peak["peak_stress"]
              and state(step[i])[1].cut]
     if not after:
         return {"p1_record": None}

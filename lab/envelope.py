@@ -67,9 +67,12 @@ def envelope(seeds, confinements, *, workers=1, scheduler=None, out=None, strain
     seeds = [int(s) for s in seeds]
     if not seeds or len(set(seeds)) != len(seeds):
         raise checks.InputError(f"seeds={seeds!r}: give distinct packing seeds")
-    conf = [checks.non_negative("confinement", c) for c in confinements]
+    conf = [checks.finite("confinements", c) for c in confinements]
     for c in conf:  # every run's options, before any runs
-        check_options(strain_rate=strain_rate, confinement=c, **kw)
+        try:
+            check_options(strain_rate=strain_rate, confinement=c, **kw)
+        except checks.InputError as exc:
+            raise checks.InputError(f"confinements: {c:g} Pa: {exc}") from None
     if len(set(conf)) != len(conf) or len(conf) < 2:
         raise checks.InputError(f"confinements={list(confinements)!r}: give at least two different confinements")
     cases = [dict(kw, seed=s, confinement=c, strain_rate=strain_rate,

@@ -111,7 +111,8 @@ def discs_for_radius(radius: float, specimen: Specimen) -> int:
         raise checks.InputError(f"radius={radius!r} m leaves {n} discs in the {s.width:g} x {s.height:g} m specimen; "
                                 f"allowed: a radius that gives at least {MIN_DISCS} discs (at most "
                                 f"{math.sqrt(n_for_unit_radius / MIN_DISCS):.3g} m)")
-    check_memory(n * s.copies, said=f"radius={radius!r} m gives {n * s.copies} discs")
+    check_memory(n * s.copies, said=f"radius={radius!r} m gives {n * s.copies} discs" if s.copies == 1 else
+                 f"copies={s.copies} of {n} discs each (radius={radius!r} m) are {n * s.copies} discs")
     return n
 
 

@@ -30,3 +30,18 @@ def test_atomic_write_gets_the_permissions_of_a_plain_file(tmp_path):
 def test_booleans_and_strings_are_not_numbers(value):
     with pytest.raises(checks.InputError, match=r"x=.* is not a number"):
         checks.positive("x", value)
+
+
+def test_json_written_is_valid_json_with_null_for_what_could_not_be_measured(tmp_path):
+    import json
+    import math
+
+    write_json(tmp_path / "r.json", {"E": math.nan, "rows": [1.0, math.inf, {"nu": -math.inf}], "ok": 2.5})
+    assert json.loads((tmp_path / "r.json").read_text(), parse_constant=lambda c: pytest.fail(c)) == {
+        "E": None, "rows": [1.0, None, {"nu": None}], "ok": 2.5}
+
+
+def test_duplicates_are_named():
+    assert checks.distinct("radii", [1.0, 2.0]) == [1.0, 2.0]
+    with pytest.raises(checks.InputError, match=r"radii=\[1.0, 2.0, 1.0\]: 1.0 is given twice"):
+        checks.distinct("radii", [1.0, 2.0, 1.0])

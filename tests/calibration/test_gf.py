@@ -107,6 +107,8 @@ def test_good_curve_with_header_and_comments(write_file):
     (curve_text(l9="4,0"), r"line 9: displacement=4.0 m; allowed: \|d\| <= 1 m"),
     ("".join(f"{k * 1e-6},{-1.0 - k}\n" for k in range(6)), r"force <= 0 at every point"),
     (curve_text(l4="1.5e-05,2e9"), r"line 4: force=2000000000.0 N/m; allowed: \|F\| <= 1e\+08"),
+    (curve_text(l1="-1e-06,0"), r"line 1: displacement=-1e-06 m; allowed: >= 0"),
+    (curve_text(l8="3.5e-05,19000", l9="4e-05,19500"), r"line 9: the curve ends at .* never softens"),
 ])
 def test_bad_curves_are_refused_with_the_line(text, match, write_file):
     with pytest.raises(InputError, match=match):
@@ -159,3 +161,12 @@ def test_double_notches_must_leave_a_ligament():
     assert Specimen(notch=0.6, double=False).ligament == pytest.approx(0.4 * Specimen().width)
     with pytest.raises(InputError, match="copies=0"):
         Specimen(copies=0)
+
+
+def test_a_byte_order_mark_is_read_and_an_unseparated_tail_is_warned_of(write_file):
+    from brittle.checks import BrittleWarning
+
+    c = read_curve(write_file("\ufeff" + curve_text("displacement,force\n"), "bom.csv"))
+    assert c.displacement.size == 9
+    with pytest.warns(BrittleWarning, match=r"line 9: the curve ends at force=5000.0 N/m, 25% of its peak"):
+        read_curve(write_file(curve_text(l9="4e-05,5000"), "tail.csv"))

@@ -48,7 +48,7 @@ CASES = [
     (["run", "{tmp}/gap.toml", "--out", "{tmp}/g"], 2, ["gap=1.0 m is more than the discs' mean diameter"]),
     (["run", "{tmp}/static.toml", "--checkpoint-every", "2", "--out", "{tmp}/s"], 2,
      ["--checkpoint-every applies to [run] mode = \"dynamic\" only"]),
-    (["run", "{tmp}/fast.toml", "--out", "{tmp}/f"], 4,
+    (["run", "{tmp}/fast.toml", "--out", "{tmp}/f"], 2,
      ["prescribed velocity 1e+04 m/s", "lower the loading velocity"]),
     (["run", "{tmp}/viscous.toml", "--out", "{tmp}/v"], 4, ["viscous damping 1e+08 1/s", "> 2"]),
     (["run", "{tmp}/rigid_e.toml", "--out", "{tmp}/r"], 2, ["[platens] E, nu: not used by a rigid platen"]),
@@ -67,6 +67,35 @@ CASES = [
     (["ucs", "--confinement", "-1e6", "--out", "{tmp}/u"], 2, ["confinement=-1000000.0 must be >= 0"]),
     (["envelope", "--particles", "5", "--out", "{tmp}/e"], 2, ["particles=5", ">= 50"]),
     (["ucs", "--seeds", "1", "2", "--local-damping", "1", "--out", "{tmp}/u"], 2, ["local_damping=1.0", "[0, 1)"]),
+    (["run", "{tmp}/tensile.toml", "--out", "{tmp}/t"], 2,
+     ["loading=Pressure(-1e+06) pulls the platen off", "interface='frictionless'", "'bonded'"]),
+    (["run", "{tmp}/undamped.toml", "--out", "{tmp}/r"], 2, ["[run] local_damping = 0 with mode = 'relax'", "never"]),
+    (["run", "{tmp}/static_contacts.toml", "--out", "{tmp}/s"], 2, ["[run] contacts: not used by mode = 'static'"]),
+    (["run", "{tmp}/friction.toml", "--out", "{tmp}/f"], 2,
+     ["[interface] friction: not used by kind = 'frictionless'"]),
+    (["run", "{tmp}/no_platens.toml", "--out", "{tmp}/n"], 2, ["[interface] kind: not used with [platens] model"]),
+    (["run", "{tmp}/suffix.toml", "--out", "{tmp}/s"], 2, ["[packing] file = 'pk'", "suffix=''"]),
+    (["run", "{tmp}/static.toml", "--out", "{tmp}/dynamic_run"], 2, ["holds energy.csv, vtk of an earlier dynamic"]),
+    (["ucs", "--records", "1", "--out", "{tmp}/u"], 2, ["records=1", ">= 20"]),
+    (["ucs", "--strain-limit", "1e-5", "--out", "{tmp}/u"], 2, ["strain_limit=1e-05 ends within the load ramp"]),
+    (["ucs", "--safety", "1e-300", "--out", "{tmp}/u"], 2, ["safety=1e-300", "[0.001, 1]"]),
+    (["ucs", "--strain-rate", "1e-6", "--particles", "300", "--out", "{tmp}/u"], 2,
+     ["strain_rate=1e-06 1/s: its load ramp_time=50 s needs", "more than the 1e+09 allowed"]),
+    (["ucs", "--confinement", "2", "--out", "{tmp}/u"], 2, ["confinement=2 Pa is below 1000 Pa", "MPa meant as Pa"]),
+    (["ucs", "--platens", "steel", "--platen-friction", "20", "--out", "{tmp}/u"], 2, ["platen_friction=20.0", "10]"]),
+    (["ucs", "--out", ""], 2, ["out='': an output folder is required"]),
+    (["envelope", "--confinements", "0", "2", "--out", "{tmp}/e"], 2, ["confinements: 2 Pa: confinement=2 Pa"]),
+    (["size-objectivity", "--radii", "1", "1", "--out", "{tmp}/s"], 2, ["radii=[1.0, 1.0]: 1.0 is given twice"]),
+    (["size-objectivity", "--models", "brittle", "brittle", "--out", "{tmp}/s"], 2, ["models=", "given twice"]),
+    (["study", "--parts", "ucs,ucs", "--out", "{tmp}/s"], 2, ["parts=['ucs', 'ucs']: 'ucs' is given twice"]),
+    (["gf", "--synthetic-gf", "60", "--trials", "40", "60", "--out", "{tmp}/g"], 2,
+     ["trials=[40.0, 60.0] (--fit quadratic): 2 distinct", "at least 3"]),
+    (["gf", "--synthetic-gf", "60", "--copies", "100000", "--out", "{tmp}/g"], 2, ["copies=100000 of"]),
+    (["gf", "--experiment", "{tmp}/flat.csv", "--out", "{tmp}/g"], 2, ["flat.csv line 5", "never softens"]),
+    (["reference", "--elements", "2000", "--height", "1e-3", "--out", "{tmp}/r"], 2,
+     ["elements=2000 in the 0.1 x 0.001 m specimen", "allowed: at least"]),
+    (["ucs-report", "{tmp}/damaged"], 2, ["ucs.json: not JSON"]),
+    (["ucs-report", "{tmp}/dynamic_run"], 2, ["ucs.json: missing"]),
 ]
 
 # a small scene in TOML's inline tables: 300 discs between rigid platens
@@ -84,7 +113,13 @@ def scenes(tmp_path: Path) -> None:
                                ("gap", 'type = "pressure", value = 1e6', 'mode = "static"}\nbonds = {gap = 1.0'),
                                ("dense", 'type = "pressure", value = 1e6', 'mode = "static"'),
                                ("static_steps", 'type = "pressure", value = 1e6', 'mode = "static", steps = 10'),
-                               ("rigid_e", 'type = "pressure", value = 1e6', 'mode = "static"')):
+                               ("rigid_e", 'type = "pressure", value = 1e6', 'mode = "static"'),
+                               ("tensile", 'type = "pressure", value = -1e6', 'mode = "static"'),
+                               ("undamped", 'type = "pressure", value = 1e6', 'mode = "relax", local_damping = 0.0'),
+                               ("static_contacts", 'type = "pressure", value = 1e6',
+                                'mode = "static", contacts = true'),
+                               ("friction", 'type = "pressure", value = 1e6',
+                                'mode = "static"}\ninterface = {kind = "frictionless", friction = 0.3')):
         packing = PACKING.replace("n = 300", "n = 5000") if name == "dense" else PACKING
         platens = '{model = "rigid", E = 2e11, nu = 0.3}' if name == "rigid_e" else '{model = "rigid"}'
         (tmp_path / f"{name}.toml").write_text(f'{packing}\nmaterial = {{E = 30e9}}\nplatens = {platens}\n'
@@ -94,6 +129,14 @@ def scenes(tmp_path: Path) -> None:
     (tmp_path / "folder.npz").mkdir()
     for name in ("outside.csv", "corrupt.npz", "folder.npz"):
         (tmp_path / f"{name.split('.')[0]}.toml").write_text(f'packing = {{file = "{name}"}}\n')
+    (tmp_path / "suffix.toml").write_text('packing = {file = "pk"}\n')
+    (tmp_path / "no_platens.toml").write_text(f'{PACKING}\nplatens = {{model = "none"}}\ninterface = {{kind = '
+                                              '"frictional"}\n')
+    (tmp_path / "flat.csv").write_text("".join(f"{k * 1e-6},{1000.0 + k}\n" for k in range(5)))  # still rising
+    for folder, files in (("dynamic_run", ("energy.csv", "vtk/run_id")), ("damaged", ("ucs.json",))):
+        for f in files:
+            (tmp_path / folder / f).parent.mkdir(parents=True, exist_ok=True)
+            (tmp_path / folder / f).write_text("")
 
 
 @pytest.mark.parametrize("argv, status, words", CASES, ids=[" ".join(c[0][:2]) for c in CASES])
@@ -150,14 +193,16 @@ def test_every_kind_of_failure_has_its_status_and_debug_shows_the_traceback(exc,
         cli.main([*argv, "--debug"])
 
 
-def test_ctrl_c_ends_a_run_with_130_and_no_traceback(tmp_path):
+@pytest.mark.parametrize("sig, status, said", [(signal.SIGINT, 130, "interrupted"),
+                                               (signal.SIGTERM, 143, "stopped by SIGTERM")], ids=["int", "term"])
+def test_ctrl_c_or_sigterm_ends_a_run_with_its_status_and_no_traceback(sig, status, said, tmp_path):
     proc = subprocess.Popen([str(BIN / "brittle"), "ucs", "--particles", "2000", "--out", str(tmp_path / "u")],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(4.0)
-    os.kill(proc.pid, signal.SIGINT)
+    os.kill(proc.pid, sig)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130
-    assert "interrupted" in err and "Traceback" not in err
+    assert proc.returncode == status
+    assert said in err and "Traceback" not in err
 
 
 @pytest.mark.parametrize("stop, status", [(SimulationError("unstable at step 99: kinetic energy blew up"), 4),

@@ -15,8 +15,8 @@ def scene(dense_pack, breakable_rock):
     def make(n=300, model="fe-dynamic", seed=4):
         p = dense_pack(n, 0.01, seed)
         platens = PlatenSpec(model=model, elements_along_width=10) if model else None
-        return Scene(p, breakable_rock, platens=platens, interface="frictional", loading=Velocity(-0.3, 200),
-                     local_damping=0.3)
+        return Scene(p, breakable_rock, platens=platens, interface="frictional" if model else "frictionless",
+                     loading=Velocity(-0.3, 200), local_damping=0.3)
     return make
 
 

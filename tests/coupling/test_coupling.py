@@ -17,9 +17,14 @@ def pack(dense_pack):
     return dense_pack(200, SIZE, seed=3)
 
 
+def platen(model):
+    """Platens of `model`, FE ones on a mesh of 10 elements (a rigid platen has none)."""
+    return PlatenSpec(model=model, elements_along_width=None if model == "rigid" else 10)
+
+
 def scene(pack, model, **kw):
     kw.setdefault("loading", Pressure(1e6, ramp_steps=1000))
-    return calibration_scene(pack, platens=PlatenSpec(model=model, elements_along_width=10), **kw).build()
+    return calibration_scene(pack, platens=platen(model), **kw).build()
 
 
 @pytest.mark.parametrize("model", ["rigid", "fe-static"])
@@ -130,7 +135,7 @@ def test_servo_holds_the_target_stress(pack, model):
     mat = Material(E=30e9, nu=0.3)
     probe = scene(pack, model)
     gain = 0.3 * SIZE / (mat.E * probe.dt * 50)  # gain E dt every / H = 0.3
-    run = calibration_scene(pack, platens=PlatenSpec(model=model, elements_along_width=10),
+    run = calibration_scene(pack, platens=platen(model),
                             loading=Servo(1e6, gain, every=50), local_damping=0.7).build()
     run.run(20_000)
     assert run.reaction_bottom() / SIZE == pytest.approx(1e6, rel=1e-2)

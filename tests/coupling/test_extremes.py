@@ -615,3 +615,51 @@ def test_fe_and_calibration_inputs_are_checked():
     assert Options(two_parameter_nu=0.0).two_parameter_nu == 0.0  # a Poisson ratio of 0 is one
     with pytest.raises(InputError, match="unequal length"):
         write_csv("/nonexistent/x.csv", {"a": [1, 2], "b": [1]})
+
+
+# ----- the Python API refuses what a scene file refuses, naming the parameter ----------------
+@pytest.mark.parametrize("make, match", [
+    (lambda p: Scene(None), r"packing=None must be a Packing"),
+    (lambda p: Scene(p, gravity=-9.81), r"gravity=-9.81 must be \(gx, gy\)"),
+    (lambda p: Scene(p, material={"E": 30e9}), r"material=.* must be a Material"),
+    (lambda p: Scene(p, calibration=np.ones(3)).build(), r"calibration: shape \(3,\) for \d+ bonds"),
+    (lambda p: Scene(p, loading=Pressure(-1e6)), r"Pressure\(-1e\+06\) pulls the platen off.*'frictionless'"),
+    (lambda p: Scene(p, loading=Velocity(0.1), interface="frictional"), r"Velocity\(0.1\) pulls the platen off"),
+    (lambda p: Scene(p, interface_friction=0.3), r"interface_friction=0.3 is not used by interface='frictionless'"),
+    (lambda p: Scene(p, platens=None, interface="bonded"), r"not used with platens=None"),
+    (lambda p: Scene(p, safety=1e-300).build(), r"safety=1e-300 is outside the allowed range \[0.001, 1\]"),
+    (lambda p: Scene(p, platens=PlatenSpec(model="rigid"), loading=Velocity(-1e4)).build(),
+     r"prescribed velocity 1e\+04 m/s moves the driven body .* \(dt = .* lower the loading velocity below"),
+    (lambda p: PlatenSpec(model="rigid", E=2e11), r"platen E=2.*not used by a rigid platen"),
+    (lambda p: PlatenSpec(E=200.0), r"platen E=200.0 is outside the allowed range \[1e\+06, 1e\+15\] Pa"),
+    (lambda p: Material(rho=2.5), r"rho=2.5 is outside the allowed range \[100, "),
+    (lambda p: Material(tensile_strength=3.0), r"tensile_strength=3.0 Pa; allowed: >= 1000 Pa"),
+])
+def test_the_api_refuses_meaningless_scenes_naming_the_parameter(make, match, pack200):
+    with pytest.raises(InputError, match=match):
+        make(pack200)
+
+
+def test_suspect_scenes_are_warned_of(pack200):
+    from brittle.checks import BrittleWarning
+
+    with pytest.warns(BrittleWarning, match=r"the discs span 0.1 m of the box width 0.2 m \(50%\)"):
+        Scene(Packing(pack200.x, pack200.y, pack200.r, 0.2, pack200.height), ROCK,
+              platens=PlatenSpec(model="rigid")).build()
+    with pytest.warns(BrittleWarning, match=r"fracture_energy=50 J/m\^2 is not used by brittle bonds"):
+        Scene(pack200, Material(E=30e9, tensile_strength=3e6, fracture_energy=50.0))
+    with pytest.warns(BrittleWarning, match=r"friction_angle=0.5 deg: below 1 degree, an angle in radians"):
+        Material(friction_angle=0.5)
+    with pytest.warns(BrittleWarning, match=r"Pressure value=5.0 Pa: below 1000 Pa"):
+        Pressure(5.0)
+
+
+def test_a_checkpoint_is_refused_when_its_folder_is_a_file_or_its_json_is_damaged(pack200, tmp_path):
+    run = Scene(pack200, ROCK, platens=PlatenSpec(model="rigid")).build()
+    (tmp_path / "a_file").write_text("x")
+    with pytest.raises(InputError, match=r"save_checkpoint path=.*a_file/ck.npz.*is a file, not a folder"):
+        run.save_checkpoint(tmp_path / "a_file" / "ck.npz")
+    good = dict(np.load(run.save_checkpoint(tmp_path / "ck.npz")))
+    np.savez(tmp_path / "bad.npz", **{**good, "history": np.array("{not json")})
+    with pytest.raises(InputError, match=r"bad.npz': its history is not JSON"):
+        run.load_checkpoint(tmp_path / "bad.npz")

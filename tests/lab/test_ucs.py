@@ -322,3 +322,15 @@ def test_two_parameter_stiffness_sets_the_poisson_ratio():
         stiffness_factors(pack, dataclasses.replace(UCS_MATERIAL, nu=0.45), "two-parameter")
     with pytest.raises(InputError, match="stiffness"):
         stiffness_factors(pack, UCS_MATERIAL, "paper")
+
+
+def test_a_loading_far_from_quasi_static_is_warned_of_or_refused():
+    from brittle.checks import BrittleWarning, InputError
+    from brittle.lab.compression import check_transits
+    from brittle.lab.specimens import UCS_MATERIAL
+
+    assert check_transits(1.2e-3, 0.025, 0.1, UCS_MATERIAL) == pytest.approx(1.2e-3 * 3464.1 / 0.0025, rel=1e-3)
+    with pytest.warns(BrittleWarning, match=r"strain_rate=25 1/s .* in 1.66 wave transits .* fewer than 20"):
+        check_transits(1.2e-3, 25.0, 0.1, UCS_MATERIAL)
+    with pytest.raises(InputError, match=r"0.0166 wave transits.*not a quasi-static test"):
+        check_transits(1.2e-3, 2500.0, 0.1, UCS_MATERIAL)
