@@ -156,14 +156,22 @@ class Packing:
     def load(cls, path) -> Packing:
         """Read a packing written by ``save`` (.npz or .csv); malformed CSV lines are refused by number."""
         path = Path(path)
-        kind = choice("path suffix", path.suffix.lower(), (".npz", ".csv"))
+        kind = choice(f"packing file {str(path)!r}: its suffix", path.suffix.lower(), (".npz", ".csv"))
         if not path.is_file():
             raise InputError(f"packing file {path} " + ("is a folder" if path.is_dir() else "does not exist"))
         fields = (_read_npz if kind == ".npz" else _read_csv)(path)
         try:
-            return cls(*fields)
+            p = cls(*fields)
         except InputError as exc:
             raise InputError(f"{path}: {exc}") from None
+        i, j = pairs_within(p.x, p.y, p.r, 0.0)  # a disc (nearly) inside another: two copies, a bad radius unit
+        deep = np.flatnonzero(p.r[i] + p.r[j] - np.hypot(p.x[j] - p.x[i], p.y[j] - p.y[i]) > np.minimum(p.r[i], p.r[j]))
+        if deep.size:
+            a, b = int(i[deep[0]]), int(j[deep[0]])
+            more = f" (and {deep.size - 1} more pairs)" if deep.size > 1 else ""
+            warn(f"{path}: discs {a} and {b}{more} overlap by more than the smaller radius, a disc (nearly) inside "
+                 "another: a duplicated disc or radii in another unit?")
+        return p
 
 
 def _read_npz(path: Path):
@@ -174,6 +182,9 @@ def _read_npz(path: Path):
             if missing:
                 raise InputError(f"{path}: arrays {sorted(missing)} missing; required x, y, r, width, height")
             info = json.loads(str(z["info"])) if "info" in z.files else {}
+            for k in ("width", "height"):
+                if z[k].ndim:
+                    raise InputError(f"{path}: {k} has shape {z[k].shape}; allowed: one number (the box, m)")
             return z["x"], z["y"], z["r"], float(z["width"]), float(z["height"]), info
     except InputError:
         raise
@@ -188,7 +199,7 @@ def _read_csv(path: Path):
     header = False
     rows = []
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8-sig")  # a byte-order mark is no text
     except UnicodeDecodeError:
         raise InputError(f"{path}: not a text file in UTF-8; a CSV packing is text (x,y,r lines)") from None
     for lineno, line in enumerate(text.splitlines(), start=1):
@@ -203,6 +214,10 @@ def _read_csv(path: Path):
                 except json.JSONDecodeError as e:
                     raise InputError(f"{path}: line {lineno}: info is not valid JSON ({e.msg})") from None
             elif body.startswith("width="):
+                keys = [item.split("=", 1)[0] for item in body.split()]
+                if width is not None or len(set(keys)) != len(keys):
+                    raise InputError(f"{path}: line {lineno}: {s!r} gives the box again; allowed: one "
+                                     "'# width=<number> height=<number>' line")
                 try:
                     kv = dict(item.split("=", 1) for item in body.split())
                     width, height = float(kv["width"]), float(kv["height"])
@@ -248,7 +263,7 @@ def radius_for_area_fraction(n, width, height, fraction=1.0) -> float:
 MAX_AREA_FRACTION = 1.5
 # peak memory of random_packing per disc [bytes] (measured at 20 000 discs: 8.0 kB)
 MEMORY_PER_DISC = 8_000
-MAX_QUIET_OVERLAP = 0.5  # a largest overlap beyond this part of r̄ is warned of (the uniaxial pack: 0.16)
+MAX_QUIET_OVERLAP = 0.6  # a largest overlap beyond this part of r̄ is warned of (uniaxial pack 0.16, φ = 1: 0.54)
 
 
 def check_memory(n: int, name: str = "n", said: str | None = None) -> None:
@@ -516,6 +531,10 @@ def random_packing(
                          f"{width:g} x {height:g} m box; allowed: an area fraction of at most "
                          f"{MAX_AREA_FRACTION:g} (beyond it discs overlap by a large part of their radius): fewer "
                          "or smaller discs, or a larger box")
+    if fraction < 0.3:  # a gas, not a packing: relaxed discs touch few neighbours (jamming is near 0.84)
+        warn(f"random_packing: n={n} discs of these radii (mean {r.mean():.4g} m) cover only {fraction:.3g} of the "
+             f"{width:g} x {height:g} m box: most discs will not touch (no bonds); a box in m meant as mm, or too "
+             "few or too small discs?")
     if method == "uniform":
         u, v = rng.random(n), rng.random(n)
     else:

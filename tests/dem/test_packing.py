@@ -340,3 +340,24 @@ def test_unknown_file_type_refused(tmp_path):
     p = Packing([0.5], [0.5], [0.1], 1.0, 1.0)
     with pytest.raises(InputError, match=r"path suffix='\.txt' is not one of '\.npz', '\.csv'"):
         p.save(tmp_path / "p.txt")
+
+
+def test_packing_files_with_a_bom_a_second_box_a_disc_inside_another_or_a_box_array(tmp_path):
+    from brittle.checks import BrittleWarning
+
+    body = "# width=0.02 height=0.02\nx,y,r\n0.005,0.005,0.001\n0.012,0.005,0.001\n"
+    (tmp_path / "bom.csv").write_text("\ufeff" + body)
+    assert Packing.load(tmp_path / "bom.csv").n == 2
+    (tmp_path / "box2.csv").write_text("# width=0.02 height=0.02\n" + body)
+    with pytest.raises(InputError, match=r"box2.csv: line 2: .* gives the box again"):
+        Packing.load(tmp_path / "box2.csv")
+    (tmp_path / "inside.csv").write_text(body + "0.0051,0.005,0.0004\n")
+    with pytest.warns(BrittleWarning, match=r"inside.csv: discs 0 and 2 overlap by more than the smaller radius"):
+        Packing.load(tmp_path / "inside.csv")
+    np.savez(tmp_path / "w.npz", x=[0.005], y=[0.005], r=[0.001], width=[0.02, 0.03], height=0.02)
+    with pytest.raises(InputError, match=r"w.npz: width has shape \(2,\); allowed: one number"):
+        Packing.load(tmp_path / "w.npz")
+    with pytest.raises(InputError, match=r"packing file 'pk': its suffix=''"):
+        Packing.load("pk")
+    with pytest.warns(BrittleWarning, match=r"cover only .* of the 2 x 2 m box"):
+        random_packing(50, 2.0, 2.0, radius=1e-3)
