@@ -112,10 +112,10 @@ def use_kernel_cache() -> None:
     function against its own file only: a caller cached with a callee that has changed
     since (an edit, an upgrade) ran the old callee, or crashed; per-version folders never
     mix them."""
-    import numba
-
     if os.environ.get(CACHE_ENV):
         return
+    import numba
+
     home = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     numba.config.CACHE_DIR = str(home / "brittle" / "numba" / source_digest(KERNEL_PACKAGES)[:16])
 
