@@ -33,8 +33,8 @@ def _options(out: str, sweep: bool) -> argparse.ArgumentParser:
     g.add_argument("--json", action="store_true", help="print the result as one JSON line on stdout")
     g.add_argument("--debug", action="store_true", help="on an error, show the Python traceback too")
     g.add_argument("--threads", type=int, default=None,
-                   help="threads of each run's explicit step (default: the cores this process may use); a run "
-                        "is bit for bit the same for the same count")
+                   help="threads of each run's explicit step (default 1: two did not beat one on the machine it "
+                        "was measured on); a run is bit for bit the same for the same count")
     if sweep:
         g.add_argument("--workers", type=int, default=default_workers(), action=_Given,
                        help="local worker processes for the independent runs (default: the cores this process "

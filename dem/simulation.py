@@ -52,18 +52,16 @@ MIN_BLOCK_BONDS = 4096  # bonds of the threaded step's smallest block (Simulatio
 
 def default_threads() -> int:
     """Threads (blocks of the threaded step) of a run not told otherwise: BRITTLE_THREADS
-    if set (by --threads), else the cores this process may use. It fixes the result;
-    how many threads numba really runs them on (one in a sweep's worker) does not."""
+    if set (by --threads), else 1. One, because on the two-core machine it was measured on
+    two threads did not beat one at 13 097 discs (docs/results.md, "Threads"). It fixes the
+    result; how many threads numba really runs them on (one in a sweep's worker) does not."""
     given = os.environ.get(THREADS_ENV)
-    if given is not None:
-        try:
-            return checks.positive_int(THREADS_ENV, int(given))
-        except ValueError:
-            raise checks.InputError(f"{THREADS_ENV}={given!r} must be an integer >= 1") from None
+    if given is None:
+        return 1
     try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not on Linux
-        return os.cpu_count() or 1
+        return checks.positive_int(THREADS_ENV, int(given))
+    except ValueError:
+        raise checks.InputError(f"{THREADS_ENV}={given!r} must be an integer >= 1") from None
 
 
 @contextlib.contextmanager

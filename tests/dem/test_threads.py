@@ -81,11 +81,11 @@ def test_a_small_scene_runs_serial_and_the_count_comes_from_the_command_line(mon
     run.dem.threads = 8
     assert run.dem.blocks == 1  # fewer than two blocks of MIN_BLOCK_BONDS bonds
     monkeypatch.delenv(simulation.THREADS_ENV, raising=False)
-    cores = default_threads()
+    assert default_threads() == 1  # the default (docs/results.md, "Threads")
     with using_threads(3, asked=False):
         assert default_threads() == 3
         assert build(ucs_pack(300, 1), UCS_MATERIAL).dem.threads == 3
-    assert default_threads() == cores
+    assert default_threads() == 1
     monkeypatch.setenv(simulation.THREADS_ENV, "zero")
     with pytest.raises(simulation.checks.InputError, match="BRITTLE_THREADS='zero'"):
         default_threads()
