@@ -53,7 +53,7 @@ MIN_BLOCK_BONDS = 4096  # bonds of the threaded step's smallest block (Simulatio
 def default_threads() -> int:
     """Threads (blocks of the threaded step) of a run not told otherwise: BRITTLE_THREADS
     if set (by --threads), else 1. One, because on the two-core machine it was measured on
-    two threads did not beat one at 13 097 discs (docs/results.md, "Threads"). It fixes the
+    two threads did not beat one at 13 097 discs (brittle bench; docs/results.md, "Threads"). It fixes the
     result; how many threads numba really runs them on (one in a sweep's worker) does not."""
     given = os.environ.get(THREADS_ENV)
     if given is None:
